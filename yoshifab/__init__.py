@@ -1,0 +1,18 @@
+"""yoshifab: Golden Ratio Yoshimura booms as validated multi-material print files.
+
+The Python API::
+
+    from yoshifab import build, default_params, write
+    b = build(default_params(modules=4))   # nothing written yet
+    b.report["derived"]["mass_g"]
+    write(b, "out")                         # OUT/NAME/*.stl + report.json
+"""
+
+from .errors import CheckFailed, GeometryError, ParamError, YoshifabError
+from .params import Params, default_params, load_profile, make_params
+from .pipeline import Build, __version__, build, design_name, write
+
+__all__ = [
+    "Build", "CheckFailed", "GeometryError", "ParamError", "Params", "YoshifabError",
+    "__version__", "build", "default_params", "design_name", "load_profile", "make_params", "write",
+]

@@ -1,0 +1,160 @@
+"""Pure checks -> findings; one policy decides what fails (SPEC section 4).
+
+Every check takes values (meshes read back from the bytes that will be
+written, regions, parameters) and returns a list of :class:`Finding`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from enum import Enum
+
+import numpy as np
+import shapely
+import trimesh
+
+from . import tol
+from .params import Params
+
+
+class Severity(str, Enum):
+    PASS = "pass"
+    INFO = "info"
+    WARN = "warn"
+    FAIL = "fail"
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One result of one check: what, where, measured against what limit."""
+
+    check: str
+    where: str
+    value: float
+    limit: float
+    severity: Severity
+    message: str
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["severity"] = self.severity.value
+        return d
+
+
+def verdict(findings) -> Severity:
+    """The policy: the worst severity among the findings (PASS if none)."""
+    order = [Severity.PASS, Severity.INFO, Severity.WARN, Severity.FAIL]
+    return max((f.severity for f in findings), key=order.index, default=Severity.PASS)
+
+
+def _f(check, where, value, limit, ok, message, bad=Severity.FAIL):
+    return Finding(check, where, float(value), float(limit), Severity.PASS if ok else bad, message)
+
+
+def is_closed_mesh(body: str, mesh: trimesh.Trimesh) -> list[Finding]:
+    """Closed, consistently oriented, positive volume, no degenerate triangles.
+
+    ``mesh`` is the body as read back from its written STL bytes (vertices
+    merged by position), so float32 rounding is part of what is checked.
+    """
+    areas = mesh.area_faces
+    degenerate = int(np.count_nonzero(areas < 1e-9))
+    edges = mesh.edges_sorted
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    open_edges = int(np.count_nonzero(counts != 2))
+    where_bad = ""
+    if degenerate:
+        where_bad = f" first at {np.round(mesh.triangles_center[areas < 1e-9][0], 3).tolist()}"
+    return [
+        _f("manifold.closed", body, open_edges, 0, open_edges == 0 and mesh.is_watertight,
+           f"{open_edges} edges not shared by exactly two triangles"),
+        _f("manifold.oriented", body, 0 if mesh.is_winding_consistent else 1, 0, mesh.is_winding_consistent,
+           "triangle winding is consistent" if mesh.is_winding_consistent else "triangle winding is inconsistent"),
+        _f("manifold.volume", body, mesh.volume, 0, mesh.volume > 0, f"enclosed volume {mesh.volume:.6g} mm^3"),
+        _f("manifold.degenerate", body, degenerate, 0, degenerate == 0,
+           f"{degenerate} triangles of zero area{where_bad}"),
+    ]
+
+
+def volume_matches(body: str, measured: float, planned: float, exact: float, chord_allowance: float) -> list[Finding]:
+    """The solid's volume against plan area x thickness, two ways.
+
+    ``planned`` uses the hole polygons that were extruded: the two differ by
+    round-off only. ``exact`` uses true circles: they differ by at most
+    ``chord_allowance`` (hole perimeter x chord tolerance x thickness).
+    """
+    rel = abs(measured - planned) / planned
+    dev = abs(measured - exact)
+    return [
+        _f("volume.plan", body, rel, tol.VOLUME_RTOL, rel <= tol.VOLUME_RTOL,
+           f"mesh {measured:.6g} mm^3 vs plan area x thickness {planned:.6g} mm^3"),
+        _f("volume.analytic", body, dev, chord_allowance, dev <= chord_allowance + tol.VOLUME_RTOL * exact,
+           f"mesh {measured:.6g} mm^3 vs exact-circle design {exact:.6g} mm^3"),
+    ]
+
+
+def no_overlap(volume: float) -> list[Finding]:
+    return [_f("bodies.overlap", "tpu & nylon", volume, tol.OVERLAP_EPS_MM3, volume <= tol.OVERLAP_EPS_MM3,
+               f"the bodies share {volume:.3g} mm^3")]
+
+
+def layer_multiples(p: Params) -> list[Finding]:
+    """Every layer thickness is a positive multiple of the printer's layer height."""
+    out = []
+    h = p.printer.layer_mm
+    for name in ("t1_mm", "t2_mm", "t3_mm", "seam_step_mm"):
+        t = getattr(p, name)
+        k = t / h
+        off = abs(k - round(k)) * h
+        ok = round(k) >= 1 and off <= tol.LAYER_EPS_MM
+        out.append(_f("thickness.layers", name, t, h, ok,
+                      f"{t:g} mm is {k:.4g} layers of {h:g} mm" + ("" if ok else
+                      f"; fix: give {name} = {max(1, round(k)) * h:g}")))
+    return out
+
+
+def thin_features(layer: str, region: shapely.Geometry, width: float) -> list[Finding]:
+    """Parts of a region narrower than ``width``, found by morphological opening.
+
+    Erode then dilate by ``width/2`` with mitre joins (round joins would flag
+    every convex corner); what the opening removes is too thin to print.
+    """
+    r = width / 2
+    opened = region.buffer(-r, join_style="mitre", mitre_limit=10).buffer(r, join_style="mitre", mitre_limit=10)
+    # The opening is grown by a hair first so that round-off along edges it
+    # kept is not reported; a piece less than half a nozzle across is a corner
+    # trimmed where a hole polygon meets a straight edge, not a feature.
+    opened = opened.buffer(100 * tol.GRID_MM, join_style="mitre", mitre_limit=10)
+    lost = [g for g in shapely.get_parts(region.difference(opened))
+            if shapely.minimum_bounding_radius(g) >= width / 4]
+    if not lost:
+        return [_f("thickness.features", layer, width, width, True, f"no feature narrower than {width:g} mm")]
+    out = []
+    for g in sorted(lost, key=lambda g: -g.area)[:20]:
+        c = g.representative_point()
+        est = 2 * g.area / max(g.length, 1e-12)  # a sliver's width: area / half its perimeter
+        out.append(_f("thickness.features", f"{layer} at ({c.x:.2f}, {c.y:.2f})", est, width, False,
+                      f"a sliver of {g.area:.3g} mm^2, about {est:.3g} mm wide, is narrower than {width:g} mm",
+                      bad=Severity.WARN))
+    return out
+
+
+def bed_fit(p: Params, size_xy) -> list[Finding]:
+    """The sheet against the bed, either way round; otherwise how to split it."""
+    sx, sy = size_xy
+    bx, by = p.printer.bed_x_mm, p.printer.bed_y_mm
+    fits = (sx <= bx and sy <= by) or (sx <= by and sy <= bx)
+    if fits:
+        return [_f("printability.bed", "sheet", max(sx, sy), max(bx, by), True,
+                   f"{sx:.1f} x {sy:.1f} mm fits the {bx:g} x {by:g} mm bed")]
+    long_side = max(bx, by)
+    segments = math.ceil(sy / long_side) if sx <= min(bx, by) else math.ceil(sy / min(bx, by))
+    return [_f("printability.bed", "sheet", sy, long_side, False,
+               f"{sx:.1f} x {sy:.1f} mm does not fit the {bx:g} x {by:g} mm bed; print it in "
+               f"{segments} segments along the boom (fewer modules per print)", bad=Severity.WARN)]
+
+
+def overhang(area: float) -> list[Finding]:
+    return [Finding("printability.overhang", "seam facets", float(area), 0.0, Severity.INFO,
+                    f"{area:.1f} mm^2 of nylon overhangs the base edge at the seam (unsupported)")]

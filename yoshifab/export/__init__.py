@@ -1,0 +1,1 @@
+"""Exporters: Build -> bytes. One function (:func:`write.write_build`) writes files."""

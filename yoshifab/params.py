@@ -1,0 +1,287 @@
+"""One strict, frozen parameter model: profile + overrides -> Params.
+
+A profile is TOML (``profiles/*.toml``). A design profile has a ``[design]``
+table and names its printer (``printer = "ultimaker-s5"``); a printer profile
+has ``[printer]`` and ``[materials.tpu]`` / ``[materials.nylon]`` tables.
+Every key is checked: an unknown key is an error, so a typo in a profile is
+never silently ignored. Overrides (``--set d1=1.2``) are merged first and the
+result is validated once.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any, Mapping
+
+from .errors import ParamError
+from . import tol
+
+PROFILE_DIR = Path(__file__).resolve().parent.parent / "profiles"
+
+#: tan(beta) = 1/phi: below it a 1 or 2 pop-out state does not exist (n = 3).
+GOLDEN_BETA_DEG = math.degrees(math.atan(2.0 / (1.0 + math.sqrt(5.0))))
+
+
+@dataclass(frozen=True)
+class Spec:
+    """What a parameter is: its kind, bound, unit and a fix hint."""
+
+    kind: type
+    lo: float | None = None
+    lo_open: bool = True
+    hi: float | None = None
+    hi_open: bool = True
+    unit: str = ""
+    doc: str = ""
+    example: str = ""
+
+
+def _spec(kind, lo=None, hi=None, *, lo_open=True, hi_open=True, unit="", doc="", example=""):
+    return field(metadata={"spec": Spec(kind, lo, lo_open, hi, hi_open, unit, doc, example)})
+
+
+@dataclass(frozen=True)
+class Material:
+    """A filament: display name, density and the extruder that prints it."""
+
+    name: str = _spec(str, doc="display name")
+    density_g_cm3: float = _spec(float, 0, 10, unit="g/cm^3", doc="density", example="1.2")
+    extruder: int = _spec(int, 1, 16, lo_open=False, hi_open=False, doc="1-based extruder", example="1")
+    color: str = _spec(str, doc="display colour, #rrggbb")
+
+
+@dataclass(frozen=True)
+class Printer:
+    """The machine the sheet is printed on (paper section 4.1: Ultimaker S5)."""
+
+    name: str = _spec(str, doc="printer name")
+    nozzle_mm: float = _spec(float, 0, 5, unit="mm", doc="nozzle diameter", example="0.4")
+    layer_mm: float = _spec(float, 0, 2, unit="mm", doc="layer height", example="0.1")
+    bed_x_mm: float = _spec(float, 0, None, unit="mm", doc="bed size x", example="330")
+    bed_y_mm: float = _spec(float, 0, None, unit="mm", doc="bed size y", example="240")
+    extruders: int = _spec(int, 2, 16, lo_open=False, hi_open=False, doc="extruder count", example="2")
+
+
+@dataclass(frozen=True)
+class Params:
+    """A Golden Ratio Yoshimura sheet design (SPEC section 1).
+
+    ``r1_mm`` and ``r2_mm`` are *diameters*: Table 2 calls them radii, but the
+    authors' print file (the sample that was made and tested) has holes of
+    these diameters, and the default follows the print.
+    """
+
+    n: int = _spec(int, 3, 64, lo_open=False, hi_open=False, doc="rhombi around the circumference", example="3")
+    beta_deg: float = _spec(float, 0, 90, unit="deg", doc="sector angle between mountain and valley creases "
+                            "(a number, or \"golden\" for atan(1/phi) exactly)", example="31.72")
+    length_mm: float = _spec(float, 0, 2000, unit="mm", doc="valley crease length L", example="50")
+    modules: int = _spec(int, 1, 1000, lo_open=False, hi_open=False, doc="modules along the boom", example="3")
+    d1_mm: float = _spec(float, 0, None, unit="mm", doc="open channel across an inclined crease", example="1.0")
+    d2_mm: float = _spec(float, 0, None, unit="mm", doc="open channel across a horizontal crease", example="1.5")
+    d3_mm: float = _spec(float, 0, None, unit="mm", doc="TPU wall along each facet edge", example="0.5")
+    r1_mm: float = _spec(float, 0, None, unit="mm", doc="relief hole diameter at module mid-line sites", example="1.5")
+    r2_mm: float = _spec(float, 0, None, unit="mm", doc="relief hole diameter at interface sites", example="1.0")
+    t1_mm: float = _spec(float, 0, None, unit="mm", doc="nylon facet thickness", example="0.6")
+    t2_mm: float = _spec(float, 0, None, unit="mm", doc="TPU cover thickness", example="0.2")
+    t3_mm: float = _spec(float, 0, None, unit="mm", doc="TPU base thickness", example="0.4")
+    seam_overlap_mm: float = _spec(float, 0, None, unit="mm", doc="finger length of the weld seam (base overlap)", example="3.0")
+    seam_clearance_mm: float = _spec(float, 0, None, lo_open=False, unit="mm", doc="in-plane inset of the seam overhang", example="0.2")
+    seam_step_mm: float = _spec(float, 0, None, lo_open=False, unit="mm", doc="how far the seam overhang reaches below the base top", example="0.2")
+    chord_tol_mm: float = _spec(float, 0, 1, unit="mm", doc="largest chord error of a relief hole polygon", example="0.01")
+    allow_non_metastable: bool = _spec(bool, doc="build a beta below the Golden Ratio bound anyway")
+    printer: Printer = field(default=None, metadata={"spec": None})
+    tpu: Material = field(default=None, metadata={"spec": None})
+    nylon: Material = field(default=None, metadata={"spec": None})
+
+    @property
+    def top_mm(self) -> float:
+        """Total sheet thickness: base + nylon + cover."""
+        return self.t3_mm + self.t1_mm + self.t2_mm
+
+
+#: Short spellings accepted by ``--set`` and in profiles (the paper's names).
+ALIASES = {
+    "beta": "beta_deg", "length": "length_mm", "L": "length_mm", "m": "modules",
+    **{k: f"{k}_mm" for k in ("d1", "d2", "d3", "r1", "r2", "t1", "t2", "t3")},
+    "chord_tol": "chord_tol_mm",
+}
+
+
+def _fmt_bound(s: Spec) -> str:
+    parts = []
+    if s.lo is not None:
+        parts.append(f"{'>' if s.lo_open else '>='} {s.lo:g}")
+    if s.hi is not None:
+        parts.append(f"{'<' if s.hi_open else '<='} {s.hi:g}")
+    return " and ".join(parts)
+
+
+def _coerce(name: str, spec: Spec, value: Any) -> Any:
+    """Turn a TOML or command-line value into the field's kind, strictly."""
+    kind = spec.kind
+    hint = f"give {name}={spec.example}" if spec.example else f"give a {kind.__name__} for {name}"
+    if kind is bool:
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, str) and value.lower() in ("true", "false", "1", "0", "yes", "no"):
+            return value.lower() in ("true", "1", "yes")
+        raise ParamError(name, f"{value!r} is not true or false", f"give {name}=true or {name}=false")
+    if kind is str:
+        if isinstance(value, str):
+            return value
+        raise ParamError(name, f"{value!r} is not text", f'give {name}="..."')
+    if isinstance(value, bool):
+        raise ParamError(name, f"{value!r} is not a number", hint)
+    if isinstance(value, str) and not (name == "beta_deg" and value.strip().lower() == "golden"):
+        try:
+            value = int(value) if kind is int else float(value)
+        except ValueError:
+            raise ParamError(name, f"{value!r} is not {'an integer' if kind is int else 'a number'}", hint) from None
+    if kind is int:
+        if isinstance(value, float):
+            if not value.is_integer():
+                raise ParamError(name, f"{value!r} is not an integer", hint)
+            value = int(value)
+        if not isinstance(value, int):
+            raise ParamError(name, f"{value!r} is not an integer", hint)
+    elif kind is float:
+        if name == "beta_deg" and isinstance(value, str) and value.strip().lower() == "golden":
+            value = GOLDEN_BETA_DEG
+        if not isinstance(value, (int, float)):
+            raise ParamError(name, f"{value!r} is not a number", hint)
+        value = float(value)
+        if not math.isfinite(value):
+            raise ParamError(name, f"{value!r} is not a finite number", hint)
+    bound = _fmt_bound(spec)
+    if spec.lo is not None and (value <= spec.lo if spec.lo_open else value < spec.lo):
+        raise ParamError(name, f"{value:g} {spec.unit} must be {bound}".replace("  ", " "), hint)
+    if spec.hi is not None and (value >= spec.hi if spec.hi_open else value > spec.hi):
+        raise ParamError(name, f"{value:g} {spec.unit} must be {bound}".replace("  ", " "), hint)
+    return value
+
+
+def _strict(cls, table: Mapping[str, Any], where: str):
+    """Build a frozen dataclass from a mapping; unknown or missing keys are errors."""
+    specs = {f.name: f.metadata["spec"] for f in fields(cls) if f.metadata.get("spec")}
+    unknown = sorted(set(table) - set(specs))
+    if unknown:
+        key = unknown[0]
+        raise ParamError(f"{where}{key}", "unknown parameter", f"use one of: {', '.join(sorted(specs))}")
+    missing = sorted(set(specs) - set(table))
+    if missing:
+        raise ParamError(f"{where}{missing[0]}", "missing from the profile", f"add {missing[0]} to the profile")
+    return {k: _coerce(f"{where}{k}", specs[k], v) for k, v in table.items()}
+
+
+def resolve_profile(name: str | Path) -> Path:
+    """A profile by name (``table2``) from ``profiles/``, or by path."""
+    p = Path(name)
+    if p.suffix == ".toml" or p.exists():
+        if not p.is_file():
+            raise ParamError("profile", f"no file {p}", "give an existing .toml path or a name from profiles/")
+        return p
+    cand = PROFILE_DIR / f"{name}.toml"
+    if not cand.is_file():
+        known = sorted(q.stem for q in PROFILE_DIR.glob("*.toml"))
+        raise ParamError("profile", f"no profile named {name!r}", f"use one of: {', '.join(known)} or a path")
+    return cand
+
+
+def load_toml(path: Path) -> dict[str, Any]:
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ParamError("profile", f"{path} is not valid TOML ({exc})", "fix the TOML syntax") from None
+
+
+def load_profile(name: str | Path = "table2") -> dict[str, Any]:
+    """Read a design profile and the printer profile it names into one mapping.
+
+    Returns ``{"design": {...}, "printer": {...}, "materials": {...}}``.
+    """
+    data = load_toml(resolve_profile(name))
+    unknown = sorted(set(data) - {"design", "printer", "materials"})
+    if unknown:
+        raise ParamError(unknown[0], "unknown profile table", "use [design], printer = NAME, [printer], [materials.*]")
+    merged: dict[str, Any] = {"design": dict(data.get("design", {}))}
+    printer = data.get("printer")
+    if isinstance(printer, str):
+        pdata = load_toml(resolve_profile(printer))
+        merged["printer"] = dict(pdata.get("printer", {}))
+        merged["materials"] = {k: dict(v) for k, v in pdata.get("materials", {}).items()}
+    else:
+        merged["printer"] = dict(printer or {})
+        merged["materials"] = {k: dict(v) for k, v in data.get("materials", {}).items()}
+    return merged
+
+
+def _set(merged: dict[str, Any], key: str, value: Any) -> None:
+    """Apply one override; ``printer.nozzle_mm``, ``tpu.extruder`` or a design key."""
+    parts = key.split(".")
+    if len(parts) == 1:
+        merged["design"][ALIASES.get(key, key)] = value
+    elif len(parts) == 2 and parts[0] == "printer":
+        merged["printer"][parts[1]] = value
+    elif len(parts) == 2 and parts[0] in ("tpu", "nylon"):
+        merged["materials"].setdefault(parts[0], {})[parts[1]] = value
+    else:
+        raise ParamError(key, "unknown parameter", "use a design key (d1, beta_deg, ...), printer.KEY, tpu.KEY or nylon.KEY")
+
+
+def make_params(merged: Mapping[str, Any], overrides: Mapping[str, Any] | None = None) -> Params:
+    """Merge overrides into a loaded profile, then validate everything once."""
+    m = {"design": dict(merged.get("design", {})), "printer": dict(merged.get("printer", {})),
+         "materials": {k: dict(v) for k, v in merged.get("materials", {}).items()}}
+    for key, value in (overrides or {}).items():
+        _set(m, key, value)
+    design = {ALIASES.get(k, k): v for k, v in m["design"].items()}
+    mats = m["materials"]
+    unknown = sorted(set(mats) - {"tpu", "nylon"})
+    if unknown:
+        raise ParamError(f"materials.{unknown[0]}", "unknown material", "use materials.tpu and materials.nylon")
+    for k in ("tpu", "nylon"):
+        if k not in mats:
+            raise ParamError(f"materials.{k}", "missing from the printer profile", f"add [materials.{k}]")
+    p = Params(**_strict(Params, design, ""),
+               printer=Printer(**_strict(Printer, m["printer"], "printer.")),
+               tpu=Material(**_strict(Material, mats["tpu"], "tpu.")),
+               nylon=Material(**_strict(Material, mats["nylon"], "nylon.")))
+    validate(p)
+    return p
+
+
+def default_params(**overrides: Any) -> Params:
+    """The default design (``profiles/table2.toml``) with optional overrides."""
+    return make_params(load_profile("table2"), overrides)
+
+
+def with_changes(p: Params, **changes: Any) -> Params:
+    """A validated copy of ``p`` with some design fields changed."""
+    q = replace(p, **{ALIASES.get(k, k): v for k, v in changes.items()})
+    validate(q)
+    return q
+
+
+def validate(p: Params) -> None:
+    """Cross-parameter bounds that need no geometry (SPEC section 4, design)."""
+    lower = 90.0 / p.n  # pi/(2n) in degrees
+    if p.beta_deg <= lower:
+        raise ParamError("beta_deg", f"{p.beta_deg:g} deg must be > 180/(2n) = {lower:g} deg for n = {p.n} "
+                         "(no Yoshimura exists below it)", f"give beta_deg > {lower:g}")
+    if p.n == 3 and p.beta_deg < GOLDEN_BETA_DEG and not p.allow_non_metastable:
+        raise ParamError("beta_deg", f"{p.beta_deg:g} deg is below the Golden Ratio bound "
+                         f"{GOLDEN_BETA_DEG:.4f} deg (atan(1/phi)): the design is not meta-stable",
+                         "give beta_deg >= 31.72, or pass --allow-non-metastable to build it anyway")
+    if p.tpu.extruder == p.nylon.extruder:
+        raise ParamError("nylon.extruder", f"TPU and nylon both on extruder {p.tpu.extruder}",
+                         "give the two materials different extruders")
+    for mat in (p.tpu, p.nylon):
+        if mat.extruder > p.printer.extruders:
+            raise ParamError("extruder", f"{mat.name} on extruder {mat.extruder} but the printer has "
+                             f"{p.printer.extruders}", "set tpu.extruder / nylon.extruder within the printer's")
+    if p.seam_step_mm >= p.t3_mm:
+        raise ParamError("seam_step_mm", f"{p.seam_step_mm:g} mm must be < t3_mm = {p.t3_mm:g} mm (the "
+                         "overhang would reach the bed)", f"give seam_step_mm < {p.t3_mm:g}")

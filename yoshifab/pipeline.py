@@ -1,0 +1,183 @@
+"""build(params) -> Build: parameters -> pattern -> regions -> solids -> checks.
+
+Nothing is written here: a Build carries the bytes of every file it would
+write, and :func:`write` puts them on disk.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, asdict
+from pathlib import Path
+
+import shapely
+
+from . import checks, tol
+from .bodies import Solid, overlap_volume, solid
+from .bounds import check_design
+from .checks import Finding, Severity
+from .export.report import report_bytes
+from .export.stl import read_stl, stl_bytes
+from .export.write import write_files
+from .kinematics import folded_state
+from .params import GOLDEN_BETA_DEG, Params
+from .pattern import Pattern, layout
+from .regions import Regions, plan, segments_for
+
+__version__ = "0.1.0"
+
+
+@dataclass(frozen=True)
+class Build:
+    """Everything one design produced, in memory.
+
+    Attributes:
+        params: the validated design.
+        name: the output name (``yoshimura-n3-b31.7175-L50-m3``).
+        pattern, regions, solids: the pipeline's stages.
+        stl: file name -> binary STL bytes, one per material.
+        findings: every validation result.
+        report: the report as a JSON-ready dict.
+    """
+
+    params: Params
+    name: str
+    pattern: Pattern
+    regions: Regions
+    solids: dict[str, Solid]
+    stl: dict[str, bytes]
+    findings: tuple[Finding, ...]
+    report: dict
+
+    @property
+    def ok(self) -> bool:
+        """True unless a validation failed."""
+        return checks.verdict(self.findings) != Severity.FAIL
+
+
+def design_name(p: Params) -> str:
+    beta = f"{p.beta_deg:.4f}".rstrip("0").rstrip(".")
+    return f"yoshimura-n{p.n}-b{beta}-L{p.length_mm:g}-m{p.modules}"
+
+
+def _exact_tpu_volume(p: Params, r: Regions) -> tuple[float, float]:
+    """TPU volume with true circles for holes, and the chord allowance on it."""
+    exact_minus_planned = 0.0
+    allowance = 0.0
+    for h in r.holes:
+        x, y = h.centroid.x, h.centroid.y
+        radius = max(math.hypot(*(c[0] - x, c[1] - y)) for c in h.exterior.coords)
+        depth = (h.intersection(r.outline).area * p.t3_mm
+                 + h.intersection(r.walls_full).area * (p.t1_mm + p.t2_mm)) / h.area
+        exact_minus_planned -= (math.pi * radius**2 - h.area) * depth
+        allowance += 2 * math.pi * radius * p.chord_tol_mm * depth
+    return exact_minus_planned, allowance
+
+
+def build(p: Params, name: str | None = None) -> Build:
+    """Build one design: regions, two solids, their STL bytes, all checks.
+
+    Raises:
+        ParamError: a design bound is broken (before any solid is made).
+        GeometryError: a stage could not make a valid value.
+    """
+    timings = {}
+    t = time.perf_counter()
+
+    def lap(stage):
+        nonlocal t
+        now = time.perf_counter()
+        timings[stage] = round(now - t, 6)
+        t = now
+
+    pat = layout(p)
+    check_design(p, pat)
+    lap("layout")
+    reg = plan(p, pat)
+    lap("regions")
+    layers = reg.layers(p)
+    solids = {k: solid(k, v) for k, v in layers.items()}
+    lap("solids")
+    name = name or design_name(p)
+    stl = {f"{name}-{k}.stl": stl_bytes(s) for k, s in solids.items()}
+    lap("export")
+
+    findings: list[Finding] = []
+    read_back = {k: read_stl(stl[f"{name}-{k}.stl"]) for k in solids}
+    for k, mesh in read_back.items():
+        findings += checks.is_closed_mesh(k, mesh)
+    planned = {k: sum(region.area * (z1 - z0) for z0, z1, region in v) for k, v in layers.items()}
+    shift, allowance = _exact_tpu_volume(p, reg)
+    findings += checks.volume_matches("tpu", read_back["tpu"].volume, planned["tpu"], planned["tpu"] + shift, allowance)
+    findings += checks.volume_matches("nylon", read_back["nylon"].volume, planned["nylon"], planned["nylon"], 0.0)
+    levels = [z for v in layers.values() for z0, z1, _ in v for z in (z0, z1)]
+    findings += checks.no_overlap(overlap_volume(solids["tpu"], solids["nylon"], levels))
+    findings += checks.layer_multiples(p)
+    nozzle = p.printer.nozzle_mm
+    for layer, region in (("base", reg.base), ("walls", reg.walls), ("nylon", reg.nylon), ("cover", reg.top)):
+        findings += checks.thin_features(layer, region, nozzle)
+    channels = shapely.set_precision(reg.strip.difference(shapely.union(reg.walls_full, reg.cover)), tol.GRID_MM)
+    findings += checks.thin_features("channels", channels, nozzle)
+    lo = min(s.bounds[0][0] for s in solids.values()), min(s.bounds[0][1] for s in solids.values())
+    hi = max(s.bounds[1][0] for s in solids.values()), max(s.bounds[1][1] for s in solids.values())
+    size = (hi[0] - lo[0], hi[1] - lo[1])
+    findings += checks.bed_fit(p, size)
+    findings += checks.overhang(reg.overhang.area)
+    if p.n != 3:
+        findings.append(Finding("design.metastable", "beta_deg", p.beta_deg, GOLDEN_BETA_DEG, Severity.INFO,
+                                f"the paper proves meta-stability for n = 3 only; n = {p.n} is built as a "
+                                "generalized Yoshimura"))
+    elif p.beta_deg < GOLDEN_BETA_DEG:
+        findings.append(Finding("design.metastable", "beta_deg", p.beta_deg, GOLDEN_BETA_DEG, Severity.WARN,
+                                "below the Golden Ratio bound: built on request, not meta-stable"))
+    lap("checks")
+
+    fold = folded_state(p.n, p.beta_deg)
+    volumes = {k: read_back[k].volume for k in solids}
+    mass = {"tpu": volumes["tpu"] * p.tpu.density_g_cm3 / 1000, "nylon": volumes["nylon"] * p.nylon.density_g_cm3 / 1000}
+    report = {
+        "yoshifab": __version__,
+        "name": name,
+        "verdict": checks.verdict(findings).value,
+        "params": _params_dict(p),
+        "derived": {
+            "facet_height_w_mm": pat.w, "groove_g1_mm": pat.g1, "groove_g2_mm": pat.g2,
+            "row_pitch_mm": pat.pitch, "column_period_mm": pat.period,
+            "circumference_mm": pat.circumference, "base_height_mm": pat.height,
+            "sheet_size_mm": [size[0], size[1], p.top_mm], "sheet_origin_mm": [lo[0], lo[1], 0.0],
+            "facets": int(len(pat.facets)), "relief_holes": int(len(pat.holes)),
+            "edge_notches": int(len(pat.edge_holes)), "hole_pair_spacing_mm": 2 * pat.hole_offset,
+            "hole_segments": {"r1": segments_for(p.r1_mm, p.chord_tol_mm), "r2": segments_for(p.r2_mm, p.chord_tol_mm)},
+            "folded_theta_deg": math.degrees(fold.theta_rad),
+            "folded_height_mm": fold.height_over_L * p.length_mm,
+            "folded_height_over_L": fold.height_over_L,
+            "plan_area_mm2": {"base": reg.base.area, "walls": reg.walls.area, "nylon": reg.nylon.area,
+                              "overhang": reg.overhang.area, "cover": reg.cover.area},
+            "volume_mm3": volumes,
+            "mass_g": mass,
+            "triangles": {k: int(len(s.triangles)) for k, s in solids.items()},
+        },
+        "findings": [f.to_dict() for f in findings],
+        "timings_s": timings,
+    }
+    return Build(p, name, pat, reg, solids, stl, tuple(findings), report)
+
+
+def _params_dict(p: Params) -> dict:
+    d = asdict(p)
+    d["beta_is_golden"] = p.beta_deg == GOLDEN_BETA_DEG
+    return d
+
+
+def write(b: Build, out: Path | str = "out") -> list[Path]:
+    """Write a build into ``OUT/NAME/``: the STLs and report.json, atomically.
+
+    A build whose validation failed writes only report.json (and removes the
+    STLs an earlier build of the same name left there).
+    """
+    target = Path(out) / b.name
+    report = report_bytes(b.report)
+    if not b.ok:
+        return write_files(target, {"report.json": report}, stale=tuple(b.stl))
+    return write_files(target, {**b.stl, "report.json": report})

@@ -1,0 +1,182 @@
+"""Plan-view regions of each layer: pattern + params -> shapely regions.
+
+Facet edges, walls and channels are exact half-plane offsets (mitred), never
+rounded buffers; only the relief holes are polygons, with at most
+``chord_tol_mm`` between chord and arc.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon, box
+
+from . import tol
+from .errors import ParamError
+from .params import Params
+from .pattern import Pattern
+
+_FAR = 1e6  # a half-plane is a box this far out, mm
+
+
+@dataclass(frozen=True)
+class Regions:
+    """The sheet's plan-view regions, one per layer, in the pattern frame.
+
+    Attributes:
+        base: TPU base, ``z in [0, t3]`` (relief holes cut out).
+        walls: TPU walls, ``z in [t3, t3+t1+t2]`` (holes cut out).
+        nylon: nylon facets, ``z in [t3, t3+t1]``.
+        overhang: the seam facets' overhang, ``z in [t3-step, t3]``.
+        cover: TPU cover, ``z in [t3+t1, t3+t1+t2]``.
+        top: walls and cover together, the TPU at ``[t3+t1, t3+t1+t2]``.
+        holes: the relief-hole polygons, interior holes then edge notches.
+        facets: each facet's nylon footprint at ``[t3, t3+t1]``.
+        strip: the base's main strip, one circumference wide.
+        outline: the base before the relief holes are cut.
+        walls_full: the walls before the relief holes are cut.
+    """
+
+    base: shapely.Geometry
+    walls: shapely.Geometry
+    nylon: shapely.Geometry
+    overhang: shapely.Geometry
+    cover: shapely.Geometry
+    top: shapely.Geometry
+    holes: tuple[Polygon, ...]
+    facets: tuple[Polygon, ...]
+    strip: Polygon
+    outline: shapely.Geometry
+    walls_full: shapely.Geometry
+
+    def layers(self, p: Params) -> dict[str, list[tuple[float, float, shapely.Geometry]]]:
+        """Per material, the (z0, z1, region) slabs that make its solid."""
+        t1, t2, t3 = p.t1_mm, p.t2_mm, p.t3_mm
+        return {
+            "tpu": [(0.0, t3, self.base), (t3, t3 + t1, self.walls), (t3 + t1, t3 + t1 + t2, self.top)],
+            "nylon": [(t3 - p.seam_step_mm, t3, self.overhang), (t3, t3 + t1, self.nylon)],
+        }
+
+
+def offset_convex(poly: np.ndarray, d: float) -> np.ndarray:
+    """Move every edge of a counter-clockwise convex polygon out by ``d``.
+
+    The exact mitred offset: each vertex moves to the meeting point of its two
+    offset edge lines, ``v + d (n0 + n1) / (1 + n0 . n1)``. Negative ``d``
+    insets. Pure closed form, no buffering.
+    """
+    e = np.roll(poly, -1, axis=0) - poly
+    nrm = np.stack([e[:, 1], -e[:, 0]], -1) / np.linalg.norm(e, axis=1, keepdims=True)
+    n_prev = np.roll(nrm, 1, axis=0)
+    return poly + d * (n_prev + nrm) / (1 + np.sum(n_prev * nrm, axis=1, keepdims=True))
+
+
+def circle(x: float, y: float, diameter: float, chord_tol: float) -> Polygon:
+    """An inscribed regular polygon whose chords are within ``chord_tol`` of the circle.
+
+    The segment count is the fewest whose sagitta ``r (1 - cos(pi/N))`` is at
+    most the tolerance, rounded up to a multiple of 4 so the polygon keeps the
+    circle's symmetry about the groove centre line. Vertices sit half a step
+    off the axes, so a hole as wide as its channel (the authors' 1.5 mm hole
+    in a 1.5 mm channel) stays a sagitta clear of the walls instead of
+    touching them at a single vertex.
+    """
+    r = diameter / 2
+    n = 4 if chord_tol >= r else math.ceil(math.pi / math.acos(1 - chord_tol / r))
+    n = max(8, 4 * math.ceil(n / 4))
+    a = (np.arange(n) + 0.5) * (2 * math.pi / n)
+    return Polygon(np.c_[x + r * np.cos(a), y + r * np.sin(a)])
+
+
+def segments_for(diameter: float, chord_tol: float) -> int:
+    """How many sides :func:`circle` gives a hole (for reports and benchmarks)."""
+    return len(circle(0, 0, diameter, chord_tol).exterior.coords) - 1
+
+
+def _chord(poly: Polygon, x: float) -> tuple[float, float]:
+    """The y-interval a convex polygon covers on the vertical line at ``x``."""
+    seg = poly.intersection(LineString([(x, -_FAR), (x, _FAR)]))
+    if seg.is_empty:
+        raise ParamError("seam_overlap_mm", "the seam line misses the seam facets",
+                         "give seam_overlap_mm - seam_clearance_mm < length_mm / 2")
+    _, y0, _, y1 = seg.bounds
+    return y0, y1
+
+
+def plan(p: Params, pat: Pattern) -> Regions:
+    """Every layer's region of the sheet (pure)."""
+    C, H, f = pat.circumference, pat.height, p.seam_overlap_mm
+    tris = [Polygon(t) for t in pat.facets]
+    seam_idx = np.flatnonzero(pat.seam)
+    seam_tris = {int(i): tris[i] for i in seam_idx}
+
+    # Walls: each facet's mitred offset minus the facets, cut back from the
+    # horizontal channels, inside the strip. The seam facets also get walls at
+    # their wrapped place on the far edge: the pocket their overhang lands in.
+    strip = box(0.0, 0.0, C, H)
+    outer = [Polygon(offset_convex(t, p.d3_mm)) for t in pat.facets]
+    outer += [shapely.affinity.translate(outer[i], C) for i in seam_idx]
+    # The sheet's lower and upper edges are half grooves: cut there too.
+    lines = np.concatenate([[0.0], pat.groove_lines, [H]])
+    bands = [box(-_FAR, y - p.d2_mm / 2, _FAR, y + p.d2_mm / 2) for y in lines]
+    facet_union = shapely.union_all(tris + [shapely.affinity.translate(seam_tris[i], C) for i in seam_idx])
+    walls = shapely.union_all(outer).difference(facet_union)
+    walls = walls.difference(shapely.union_all(bands)).intersection(strip)
+
+    # Seam fingers. Right (far) edge: under each seam facet's chord at x = 0,
+    # so that wrapped they lie beneath the facet. Left edge: at each module
+    # mid-line, filling the open channel between the seam facets' walls.
+    right = []
+    for i in seam_idx:
+        y0, y1 = _chord(seam_tris[int(i)], 0.0)
+        right.append(box(C, y0, C + f, y1))
+    left = []
+    by_row = {int(pat.rows[i]): int(i) for i in seam_idx}
+    for j in range(p.modules):
+        lo = Polygon(offset_convex(pat.facets[by_row[2 * j]], p.d3_mm))
+        hi = Polygon(offset_convex(pat.facets[by_row[2 * j + 1]], p.d3_mm))
+        y0, y1 = _chord(lo, 0.0)[1], _chord(hi, 0.0)[0]
+        if y1 > y0:
+            left.append(box(-f, y0, 0.0, y1))
+
+    holes = tuple(circle(x, y, d, p.chord_tol_mm) for x, y, d in np.vstack([pat.holes, pat.edge_holes]))
+    hole_union = shapely.union_all(holes)
+    outline = shapely.union_all([strip] + right + left)
+    base = outline.difference(hole_union)
+    walls_full, walls = walls, walls.difference(hole_union)
+
+    # Nylon: regular facets whole; each seam facet whole right of the seam and,
+    # left of it, inset by the seam clearance (it overhangs the base edge and
+    # steps down by seam_step_mm there).
+    right_half = box(0.0, -_FAR, _FAR, _FAR)
+    left_half = box(-_FAR, -_FAR, 0.0, _FAR)
+    facets = []
+    over = []
+    for i, t in enumerate(tris):
+        if i in seam_tris:
+            inset = Polygon(offset_convex(pat.facets[i], -p.seam_clearance_mm)).intersection(left_half)
+            facets.append(shapely.union(t.intersection(right_half), inset))
+            over.append(inset)
+        else:
+            facets.append(t)
+    walls, cover = _snap(walls), _snap(shapely.union_all(tris))
+    return Regions(
+        base=_snap(base), walls=walls, nylon=_snap(shapely.union_all(facets)),
+        overhang=_snap(shapely.union_all(over)), cover=cover,
+        top=_snap(shapely.union(walls, cover)),
+        holes=holes, facets=tuple(facets), strip=strip, outline=_snap(outline), walls_full=_snap(walls_full),
+    )
+
+
+def _snap(region: shapely.Geometry) -> shapely.Geometry:
+    """Snap to the common grid so one point computed twice is one vertex.
+
+    The same corner (say where a facet edge crosses the seam line) is computed
+    separately in different layers; left as is, the copies differ by ~1e-14 mm,
+    become two vertices of the solid, and merge into a degenerate triangle once
+    written as float32.
+    """
+    return shapely.normalize(shapely.set_precision(region, tol.GRID_MM))
