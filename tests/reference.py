@@ -11,7 +11,6 @@ from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
-import shapely
 import trimesh
 
 REFERENCE = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "Assem_N3.3MF"
@@ -37,13 +36,10 @@ def load_parts(path: Path = REFERENCE) -> dict[str, list[trimesh.Trimesh]]:
     return dict(parts)
 
 
-def section(meshes, z: float) -> shapely.Geometry:
-    """The union of the meshes' sections by the plane at height ``z``."""
-    out = []
-    for mesh in meshes:
-        path = mesh.section(plane_origin=[0, 0, z], plane_normal=[0, 0, 1])
-        if path is None:
-            continue
-        planar, _ = path.to_2D(to_2D=np.eye(4))
-        out.extend(planar.polygons_full)
-    return shapely.union_all(out)
+def on_bed(parts: dict[str, list[trimesh.Trimesh]]) -> dict[str, list[trimesh.Trimesh]]:
+    """Translate every part so the reference's base bottom is at z = 0."""
+    z0 = min(m.bounds[0, 2] for m in parts["base+walls"])
+    for meshes in parts.values():
+        for m in meshes:
+            m.apply_translation([0, 0, -z0])
+    return parts

@@ -1,0 +1,137 @@
+"""The command line: bad input exits 2 and writes nothing; outputs are exact and stable."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+from typer.testing import CliRunner
+
+from yoshifab import ParamError, build, default_params, write
+from yoshifab.cli import app
+
+runner = CliRunner()
+
+
+def run(tmp_path, *args):
+    out = tmp_path / "out"
+    result = runner.invoke(app, ["build", "--out", str(out), *args])
+    return result, out
+
+
+BAD = [
+    # (arguments, the parameter the message must name, a word of the bound)
+    (["--set", "d9=1"], "d9", "unknown"),
+    (["--set", "d1"], "--set", "KEY=VALUE"),
+    (["--length", "fifty"], "length_mm", "not a number"),
+    (["--length", "nan"], "length_mm", "finite"),
+    (["--set", "t1=inf"], "t1_mm", "finite"),
+    (["--length", "-5"], "length_mm", "> 0"),
+    (["--set", "t3=0"], "t3_mm", "> 0"),
+    (["--n", "2"], "n", ">= 3"),
+    (["--n", "3.5"], "n", "integer"),
+    (["--modules", "0"], "modules", ">= 1"),
+    (["--beta", "30"], "beta_deg", "> 30"),
+    (["--n", "4", "--beta", "22.5"], "beta_deg", "> 22.5"),
+    (["--beta", "90"], "beta_deg", "< 90"),
+    (["--beta", "31.5"], "beta_deg", "Golden Ratio bound"),
+    (["--set", "d2=15"], "d2_mm", "swallow"),
+    (["--set", "d3=7.5"], "d1_mm", "swallow"),
+    (["--set", "r1=2.4"], "r1_mm", "merge"),
+    (["--set", "d3=0.2", "--set", "d1=1.6", "--set", "d2=0.5", "--set", "r2=2.6"], "r2_mm", "cuts into a nylon facet"),
+    (["--set", "seam_overlap_mm=9"], "seam_overlap_mm", "seam"),
+    (["--set", "allow_non_metastable=maybe"], "allow_non_metastable", "true or false"),
+    (["--set", "printer.nozzle_mm=-1"], "printer.nozzle_mm", "> 0"),
+    (["--set", "tpu.extruder=2"], "nylon.extruder", "different extruders"),
+    (["--profile", "nosuch"], "profile", "table2"),
+    (["--name", "../escape"], "name", "plain file name"),
+]
+
+
+@pytest.mark.parametrize("args,param,bound", BAD, ids=[" ".join(a) for a, _, _ in BAD])
+def test_bad_input_exit_2_names_parameter_and_writes_nothing(tmp_path, args, param, bound):
+    result, out = run(tmp_path, *args)
+    assert result.exit_code == 2, result.output
+    lines = [ln for ln in result.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, result.stderr
+    assert param in lines[0] and bound in lines[0] and "fix:" in lines[0]
+    assert not out.exists()
+
+
+def test_non_metastable_on_request(tmp_path):
+    result, out = run(tmp_path, "--beta", "31.5", "--allow-non-metastable")
+    assert result.exit_code == 0, result.output
+    report = json.loads((out / "yoshimura-n3-b31.5-L50-m3" / "report.json").read_text())
+    assert any(f["check"] == "design.metastable" and f["severity"] == "warn" for f in report["findings"])
+
+
+def test_profile_typo_is_an_error(tmp_path):
+    prof = tmp_path / "typo.toml"
+    prof.write_text('printer = "ultimaker-s5"\n[design]\nn = 3\nbeta_dge = 33\n')
+    result, out = run(tmp_path, "--profile", str(prof))
+    assert result.exit_code == 2 and "beta_dge" in result.stderr and "unknown" in result.stderr
+
+
+def test_validation_failure_exits_1_and_writes_only_report(tmp_path):
+    # 0.65 mm of nylon is not a whole number of 0.1 mm layers.
+    result, out = run(tmp_path, "--set", "t1=0.65", "--name", "odd")
+    assert result.exit_code == 1
+    assert sorted(p.name for p in (out / "odd").iterdir()) == ["report.json"]
+    report = json.loads((out / "odd" / "report.json").read_text())
+    assert report["verdict"] == "fail"
+    bad = [f for f in report["findings"] if f["severity"] == "fail"]
+    assert [f["where"] for f in bad] == ["t1_mm"] and "fix: give t1_mm = 0.6" in bad[0]["message"]
+
+
+def test_failed_build_removes_stale_stls(tmp_path):
+    assert run(tmp_path, "--name", "same")[0].exit_code == 0
+    result, out = run(tmp_path, "--name", "same", "--set", "t2=0.25")
+    assert result.exit_code == 1
+    assert sorted(p.name for p in (out / "same").iterdir()) == ["report.json"]
+
+
+def test_default_build_writes_the_files(tmp_path):
+    result, out = run(tmp_path, "--beta", "31.72")
+    assert result.exit_code == 0, result.output
+    folder = out / "yoshimura-n3-b31.72-L50-m3"
+    names = sorted(p.name for p in folder.iterdir())
+    assert names == ["report.json", "yoshimura-n3-b31.72-L50-m3-nylon.stl", "yoshimura-n3-b31.72-L50-m3-tpu.stl"]
+    report = json.loads((folder / "report.json").read_text())
+    assert report["params"]["beta_deg"] == 31.72
+    assert set(report["timings_s"]) == {"layout", "regions", "solids", "export", "checks"}
+
+
+def test_same_input_same_bytes(tmp_path):
+    a, b = build(default_params()), build(default_params())
+    assert a.stl == b.stl
+    ra, rb = dict(a.report), dict(b.report)
+    ra.pop("timings_s"), rb.pop("timings_s")
+    assert ra == rb
+    pa = write(a, tmp_path / "a")
+    pb = write(b, tmp_path / "b")
+    for x, y in zip(pa, pb):
+        if x.name != "report.json":
+            assert x.read_bytes() == y.read_bytes()
+
+
+def test_api_writes_nothing_until_asked(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    b = build(default_params(modules=1))
+    assert list(tmp_path.iterdir()) == []
+    assert b.regions.nylon.area > 0 and set(b.solids) == {"tpu", "nylon"}
+    write(b, tmp_path / "o")
+    assert len(list((tmp_path / "o" / b.name).iterdir())) == 3
+
+
+def test_api_raises_param_error():
+    with pytest.raises(ParamError) as exc:
+        default_params(length=-1)
+    assert exc.value.name == "length_mm"
+
+
+def test_console_script_exit_status(tmp_path):
+    """The real process: exit status 2 reaches the shell."""
+    proc = subprocess.run([sys.executable, "-m", "yoshifab.cli", "build", "--beta", "29", "--out", str(tmp_path / "o")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "beta_deg" in proc.stderr
+    assert not (tmp_path / "o").exists()

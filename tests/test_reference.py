@@ -1,0 +1,105 @@
+"""The default build against the authors' own print file (regression).
+
+Both are sectioned at mid-height of each layer: ours from the STL files as
+written, theirs from ``../shared/reference/Assem_N3.3MF`` read with trimesh.
+"""
+
+import numpy as np
+import pytest
+import shapely
+import shapely.affinity as aff
+
+from reference import REFERENCE, load_parts, on_bed
+from sections import circle_fit, interior_rings, read_stl, section
+
+from yoshifab import build, default_params, write
+
+pytestmark = pytest.mark.skipif(not REFERENCE.exists(), reason="../shared/reference not present")
+
+# Mid-heights of the layers: base, walls (nylon level), cover; overhang step.
+Z_BASE, Z_MID, Z_TOP, Z_STEP = 0.2, 0.7, 1.1, 0.3
+
+
+@pytest.fixture(scope="module")
+def theirs():
+    parts = on_bed(load_parts())
+    return {
+        "base": section(parts["base+walls"], Z_BASE),
+        "walls": section(parts["base+walls"], Z_MID),
+        "top": shapely.union(section(parts["base+walls"], Z_TOP), section(parts["cover"], Z_TOP)),
+        "nylon": section(parts["nylon"], Z_MID),
+        "overhang": section(parts["nylon"], Z_STEP),
+    }
+
+
+def _ours(files):
+    tpu = read_stl(next(p for n, p in files.items() if n.endswith("-tpu.stl")))
+    nylon = read_stl(next(p for n, p in files.items() if n.endswith("-nylon.stl")))
+    return {
+        "base": section(tpu, Z_BASE), "walls": section(tpu, Z_MID), "top": section(tpu, Z_TOP),
+        "nylon": section(nylon, Z_MID), "overhang": section(nylon, Z_STEP),
+    }
+
+
+def _aligned(theirs, ours):
+    c0, c1 = theirs["nylon"].centroid, ours["nylon"].centroid
+    return {k: aff.translate(v, c1.x - c0.x, c1.y - c0.y) for k, v in theirs.items()}
+
+
+@pytest.fixture(scope="module")
+def pair(theirs, default_files):
+    ours = _ours(default_files)
+    return _aligned(theirs, ours), ours
+
+
+def _open_base(s):
+    """Channels: what is open at wall level over the base."""
+    return s["base"].difference(shapely.union(s["walls"], s["nylon"]))
+
+
+@pytest.mark.parametrize("layer", ["base", "walls", "top", "nylon", "overhang", "channels", "outline"])
+def test_layer_matches_reference(pair, layer):
+    ref, ours = pair
+    if layer == "channels":
+        a, b = _open_base(ref), _open_base(ours)
+    elif layer == "outline":  # the base outline with holes filled
+        a, b = (shapely.Polygon(g.exterior) for g in (ref["base"], ours["base"]))
+    else:
+        a, b = ref[layer], ours[layer]
+    assert a.area > 0
+    assert a.symmetric_difference(b).area <= 0.005 * a.area
+
+
+def test_every_facet_within_0_01mm(pair):
+    ref, ours = pair
+    mine = list(shapely.get_parts(ours["nylon"]))
+    theirs = list(shapely.get_parts(ref["nylon"]))
+    assert len(mine) == len(theirs) == 36
+    for facet in theirs:
+        match = min(mine, key=lambda g: g.centroid.distance(facet.centroid))
+        assert shapely.hausdorff_distance(facet, match) <= 0.01
+
+
+def test_holes_match_reference(pair):
+    ref, ours = pair
+    theirs = sorted((circle_fit(h) for h in interior_rings(ref["base"])), key=lambda c: (round(c[1], 1), c[0]))
+    mine = sorted((circle_fit(h) for h in interior_rings(ours["base"])), key=lambda c: (round(c[1], 1), c[0]))
+    assert len(mine) == len(theirs) == 30
+    for (x0, y0, d0), (x1, y1, d1) in zip(theirs, mine):
+        assert np.hypot(x1 - x0, y1 - y0) <= 0.01
+        # Both are polygons; each fitted diameter is within its chord error.
+        assert abs(d1 - d0) <= 2 * 0.01
+
+
+def test_hole_regions_match_at_the_files_resolution(theirs, tmp_path):
+    """At the reference's own tessellation level the hole regions agree to 0.5 %.
+
+    The default 0.01 mm chord tolerance makes 16- and 20-gons, 1.5 % smaller
+    in area than the file's 36-gons; this build differs only in that.
+    """
+    files = {p.name: p for p in write(build(default_params(chord_tol_mm=0.002)), tmp_path)}
+    ours = _ours(files)
+    ref = _aligned(theirs, ours)
+    a = shapely.union_all(interior_rings(ref["base"]))
+    b = shapely.union_all(interior_rings(ours["base"]))
+    assert a.symmetric_difference(b).area <= 0.005 * a.area
