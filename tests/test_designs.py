@@ -24,6 +24,7 @@ DESIGNS = {
     "m1": dict(modules=1),
     "m12": dict(modules=12),
     "table2-rounded": dict(beta_deg=31.72),
+    "beta32": dict(beta_deg=32.0),
 }
 
 

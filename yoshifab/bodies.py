@@ -1,9 +1,25 @@
 """Regions -> solids. The only module that imports manifold3d.
 
-Each material's solid is the union of its layer slabs, each slab one
-extrusion of a plan-view region. manifold3d's union is exact on the coplanar
-faces where slabs meet; the result is then simplified at ``tol.WELD_TOL_MM`` so
-no two vertices are closer than a float32 STL can keep apart.
+A material is a stack of slabs, slab ``i`` the plan region ``R_i`` between
+heights ``z_i`` and ``z_(i+1)``. Two ways make its solid:
+
+``stack`` (the default) emits the faces directly, with no 3-D boolean. The
+boundaries of all ``R_i`` are noded together and polygonized into cells, the
+faces of their planar arrangement; each cell is inside or outside each
+``R_i``. At every height a cell whose membership changes gets a cap,
+triangulated on the cell's own ring points (manifold3d's triangulator adds
+none), facing up or down; along every arrangement edge each slab whose
+membership differs on the edge's two sides gets a vertical quad facing the
+empty side. All vertices are (node, height) pairs shared by caps and quads,
+so the mesh is closed and consistently oriented by construction.
+
+``csg`` extrudes each slab and unions them with manifold3d, exact on the
+coplanar faces where slabs meet, then simplifies at ``tol.WELD_TOL_MM`` so no
+two vertices are closer than a float32 STL keeps apart. Slower; kept as the
+reference method the benchmark compares against.
+
+Either result is handed to manifold3d once, whose status check is the
+closedness proof of record.
 """
 
 from __future__ import annotations
@@ -62,24 +78,36 @@ def slab(region: shapely.Geometry, z0: float, z1: float) -> m3d.Manifold:
     return cross_section(region).extrude(z1 - z0).translate((0.0, 0.0, z0))
 
 
-def solid(material: str, slabs) -> Solid:
-    """Union a material's slabs into one checked solid.
+METHODS = ("stack", "csg")
+
+
+def solid(material: str, slabs, method: str = "stack") -> Solid:
+    """A material's slabs as one checked solid.
 
     Args:
         material: the material's key.
-        slabs: iterable of (z0, z1, region).
+        slabs: list of (z0, z1, region), contiguous, bottom to top.
+        method: ``"stack"`` (direct faces) or ``"csg"`` (manifold3d union).
 
     Raises:
         GeometryError: manifold3d reports an error or the solid is empty.
     """
-    parts = [slab(r, z0, z1) for z0, z1, r in slabs if not r.is_empty]
-    body = m3d.Manifold.batch_boolean(parts, m3d.OpType.Add) if len(parts) > 1 else parts[0]
-    body = body.simplify(tol.WELD_TOL_MM)
+    if method == "stack":
+        verts, tris = stack_mesh(slabs)
+        body = m3d.Manifold(m3d.Mesh64(vert_properties=verts, tri_verts=tris.astype(np.uint64)))
+    elif method == "csg":
+        parts = [slab(r, z0, z1) for z0, z1, r in slabs if not r.is_empty]
+        body = m3d.Manifold.batch_boolean(parts, m3d.OpType.Add) if len(parts) > 1 else parts[0]
+        # The union leaves points a hair apart where slabs meet; collapse
+        # edges shorter than the weld tolerance before float32 export.
+        body = body.simplify(tol.WELD_TOL_MM)
+        mesh = body.to_mesh64()
+        verts, tris = np.asarray(mesh.vert_properties[:, :3], float), np.asarray(mesh.tri_verts, np.int64)
+    else:
+        raise ValueError(f"method {method!r}: use one of {', '.join(METHODS)}")
     if body.status() != m3d.Error.NoError or body.is_empty():
-        raise GeometryError(f"{material} solid: manifold3d status {body.status()}")
-    mesh = body.to_mesh()
-    return Solid(material, np.asarray(mesh.vert_properties[:, :3], float),
-                 np.asarray(mesh.tri_verts, np.int64), float(body.volume()), body)
+        raise GeometryError(f"{material} solid ({method}): manifold3d status {body.status()}")
+    return Solid(material, verts, tris, float(body.volume()), body)
 
 
 def overlap_volume(a: Solid, b: Solid, levels) -> float:
@@ -97,3 +125,140 @@ def overlap_volume(a: Solid, b: Solid, levels) -> float:
         mid = (z0 + z1) / 2
         total += (a.manifold.slice(mid) ^ b.manifold.slice(mid)).area() * (z1 - z0)
     return float(total)
+
+
+def stack_mesh(slabs) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (V, 3) and counter-clockwise triangles (T, 3) of a slab stack.
+
+    Args:
+        slabs: (z0, z1, region) with contiguous heights, bottom to top.
+    """
+    slabs = [s for s in slabs if not s[2].is_empty]
+    if not slabs:
+        raise GeometryError("no region to extrude")
+    levels = np.array([slabs[0][0]] + [z1 for _, z1, _ in slabs], float)
+    for (_, a, _), (b, _, _) in zip(slabs, slabs[1:]):
+        if a != b:
+            raise GeometryError("slabs must be contiguous")
+    regions = [r for _, _, r in slabs]
+
+    lines = _weld(shapely.union_all([shapely.boundary(r) for r in regions]), tol.WELD_TOL_MM)
+    cells = shapely.orient_polygons(np.asarray(shapely.get_parts(shapely.polygonize(shapely.get_parts(lines)))))
+    probes = shapely.point_on_surface(cells)
+    member = np.zeros((len(cells), len(regions) + 2), bool)  # empty below and above the stack
+    for i, r in enumerate(regions):
+        shapely.prepare(r)
+        member[:, i + 1] = shapely.contains(r, probes)
+
+    # Nodes: every distinct point of every cell ring, indexed by exact coordinates.
+    rings = shapely.get_rings(cells)
+    ring_cell = np.repeat(np.arange(len(cells)), shapely.get_num_interior_rings(cells) + 1)
+    ring_xy, ring_idx = shapely.get_coordinates(rings, return_index=True)
+    nodes, node_of = np.unique(ring_xy, axis=0, return_inverse=True)
+    node_of = node_of.reshape(-1)
+    n_nodes, n_levels = len(nodes), len(levels)
+
+    def vid(node, level):
+        return level * n_nodes + node
+
+    tris = []
+    # Caps: where a cell's membership changes between slab k-1 and slab k
+    # (level k), triangulated on the cell's own ring points.
+    change = member[:, 1:] != member[:, :-1]  # (cells, levels)
+    ring_first = np.r_[0, np.flatnonzero(np.diff(ring_idx)) + 1]
+    ring_stop = np.r_[ring_first[1:], len(ring_idx)] - 1  # drop each ring's closing point
+    cell_rings = np.split(np.arange(len(ring_first)), np.flatnonzero(np.diff(ring_cell)) + 1)
+    for c in np.flatnonzero(change.any(axis=1)):
+        ids = [node_of[ring_first[r]:ring_stop[r]] for r in cell_rings[c]]
+        local = m3d.triangulate([nodes[i] for i in ids], 1e-9)
+        corner = np.concatenate(ids)[local]
+        for k in np.flatnonzero(change[c]):
+            if member[c, k]:  # solid below, empty above: the cap faces up
+                tris.append(vid(corner, k))
+            else:
+                tris.append(vid(corner[:, ::-1], k))
+
+    # Side quads: directed ring edges (cell on the left, rings oriented).
+    a = node_of
+    b = np.empty_like(a)
+    b[:-1] = a[1:]
+    last = np.r_[np.flatnonzero(np.diff(ring_idx)), len(ring_idx) - 1]
+    edge = np.ones(len(a), bool)
+    edge[last] = False  # the closing point starts no edge
+    a, b, left = a[edge], b[edge], ring_cell[ring_idx[edge]]
+    # The cell on the right is the one holding the reversed edge, if any.
+    key_fwd = a.astype(np.int64) * n_nodes + b
+    key_rev = b.astype(np.int64) * n_nodes + a
+    order = np.argsort(key_fwd)
+    pos = np.searchsorted(key_fwd[order], key_rev)
+    pos = np.minimum(pos, len(order) - 1)
+    has_twin = key_fwd[order][pos] == key_rev
+    right_member = np.zeros((len(a), member.shape[1]), bool)
+    right_member[has_twin] = member[left[order[pos[has_twin]]]]
+    outward = member[left] & ~right_member  # (edges, slabs+2): solid left, empty right
+    for k in range(len(regions)):
+        e = np.flatnonzero(outward[:, k + 1])
+        a0, b0, a1, b1 = vid(a[e], k), vid(b[e], k), vid(a[e], k + 1), vid(b[e], k + 1)
+        tris.append(np.stack([a0, b0, b1], 1))
+        tris.append(np.stack([a0, b1, a1], 1))
+
+    faces = np.concatenate([t.reshape(-1, 3) for t in tris]).astype(np.int64)
+    verts = np.column_stack([np.tile(nodes, (n_levels, 1)), np.repeat(levels, n_nodes)])
+    used, faces = np.unique(faces, return_inverse=True)
+    return verts[used], faces.reshape(-1, 3)
+
+
+def _weld(lines: shapely.Geometry, distance: float) -> shapely.Geometry:
+    """Noded linework in which no point is within ``distance`` of another
+    point or of a segment it does not end.
+
+    The same corner or edge computed in two layers (a wall's edge from an
+    overlay, the cover's from the pattern) can differ in the last bits, or by
+    grid rounding of a point along it; left apart, they make sliver cells and
+    points that a float32 STL merges into degenerate triangles. Close points
+    take the first one's coordinates; a segment passing close to a point is
+    split there; the linework is noded again, until it settles.
+    """
+    for _ in range(8):
+        segs = _segments(lines)
+        pts, inverse = np.unique(segs.reshape(-1, 2), axis=0, return_inverse=True)
+        ends = inverse.reshape(-1, 2)
+        points = shapely.points(pts)
+        i, j = shapely.STRtree(points).query(points, predicate="dwithin", distance=distance)
+        label = _clusters(len(pts), i[i < j], j[i < j])
+        ends = label[ends]
+        ends = ends[ends[:, 0] != ends[:, 1]]  # segments collapsed to a point go
+        # Points near a segment they do not end: split the segment there.
+        lines_s = shapely.linestrings(pts[ends])
+        pi, si = shapely.STRtree(lines_s).query(shapely.points(pts[np.unique(ends)]), predicate="dwithin",
+                                                 distance=distance)
+        pi = np.unique(ends)[pi]
+        off = (ends[si, 0] != pi) & (ends[si, 1] != pi)
+        if not off.any() and np.array_equal(label, np.arange(len(pts))):
+            return lines
+        keep = np.ones(len(ends), bool)
+        keep[si[off]] = False
+        split = np.concatenate([np.stack([ends[si[off], 0], pi[off]], 1), np.stack([pi[off], ends[si[off], 1]], 1)])
+        new = np.concatenate([ends[keep], split])
+        new = new[new[:, 0] != new[:, 1]]
+        lines = shapely.union_all(shapely.linestrings(pts[new]))
+    raise GeometryError(f"plan linework does not settle under welding: features finer than {distance} mm")
+
+
+def _segments(lines: shapely.Geometry) -> np.ndarray:
+    """Every two-point segment of a (multi)linestring, (S, 2, 2)."""
+    xy, idx = shapely.get_coordinates(shapely.get_parts(lines), return_index=True)
+    same = idx[1:] == idx[:-1]
+    return np.stack([xy[:-1][same], xy[1:][same]], 1)
+
+
+def _clusters(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Each point's cluster label (its smallest member) from close pairs (i, j)."""
+    label = np.arange(n)
+    while len(i):
+        low = np.minimum(label[i], label[j])
+        if np.all(label[i] == low) and np.all(label[j] == low):
+            break
+        np.minimum.at(label, i, low)
+        np.minimum.at(label, j, low)
+    return label

@@ -60,9 +60,10 @@ def is_closed_mesh(body: str, mesh: trimesh.Trimesh) -> list[Finding]:
     """
     areas = mesh.area_faces
     degenerate = int(np.count_nonzero(areas < 1e-9))
-    edges = mesh.edges_sorted
-    _, counts = np.unique(edges, axis=0, return_counts=True)
-    open_edges = int(np.count_nonzero(counts != 2))
+    open_edges = 0
+    if not mesh.is_watertight:  # count them only when there are some
+        _, counts = np.unique(mesh.edges_sorted, axis=0, return_counts=True)
+        open_edges = max(1, int(np.count_nonzero(counts != 2)))
     where_bad = ""
     if degenerate:
         where_bad = f" first at {np.round(mesh.triangles_center[areas < 1e-9][0], 3).tolist()}"

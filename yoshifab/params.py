@@ -11,6 +11,7 @@ result is validated once.
 from __future__ import annotations
 
 import math
+import sys
 import tomllib
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -19,7 +20,12 @@ from typing import Any, Mapping
 from .errors import ParamError
 from . import tol
 
-PROFILE_DIR = Path(__file__).resolve().parent.parent / "profiles"
+#: Where named profiles are looked up: the source tree's ``profiles/`` first,
+#: then the copy an installed wheel keeps in ``<prefix>/share/yoshifab/profiles``.
+PROFILE_DIRS = (
+    Path(__file__).resolve().parent.parent / "profiles",
+    Path(sys.prefix) / "share" / "yoshifab" / "profiles",
+)
 
 #: tan(beta) = 1/phi: below it a 1 or 2 pop-out state does not exist (n = 3).
 GOLDEN_BETA_DEG = math.degrees(math.atan(2.0 / (1.0 + math.sqrt(5.0))))
@@ -183,11 +189,12 @@ def resolve_profile(name: str | Path) -> Path:
         if not p.is_file():
             raise ParamError("profile", f"no file {p}", "give an existing .toml path or a name from profiles/")
         return p
-    cand = PROFILE_DIR / f"{name}.toml"
-    if not cand.is_file():
-        known = sorted(q.stem for q in PROFILE_DIR.glob("*.toml"))
-        raise ParamError("profile", f"no profile named {name!r}", f"use one of: {', '.join(known)} or a path")
-    return cand
+    for folder in PROFILE_DIRS:
+        cand = folder / f"{name}.toml"
+        if cand.is_file():
+            return cand
+    known = sorted({q.stem for folder in PROFILE_DIRS for q in folder.glob("*.toml")})
+    raise ParamError("profile", f"no profile named {name!r}", f"use one of: {', '.join(known)} or a .toml path")
 
 
 def load_toml(path: Path) -> dict[str, Any]:

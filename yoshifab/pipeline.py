@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, asdict
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
+import numpy as np
 import shapely
 
 from . import checks, tol
@@ -61,18 +62,24 @@ def design_name(p: Params) -> str:
     return f"yoshimura-n{p.n}-b{beta}-L{p.length_mm:g}-m{p.modules}"
 
 
-def _exact_tpu_volume(p: Params, r: Regions) -> tuple[float, float]:
-    """TPU volume with true circles for holes, and the chord allowance on it."""
-    exact_minus_planned = 0.0
-    allowance = 0.0
-    for h in r.holes:
-        x, y = h.centroid.x, h.centroid.y
-        radius = max(math.hypot(*(c[0] - x, c[1] - y)) for c in h.exterior.coords)
-        depth = (h.intersection(r.outline).area * p.t3_mm
-                 + h.intersection(r.walls_full).area * (p.t1_mm + p.t2_mm)) / h.area
-        exact_minus_planned -= (math.pi * radius**2 - h.area) * depth
-        allowance += 2 * math.pi * radius * p.chord_tol_mm * depth
-    return exact_minus_planned, allowance
+def _exact_tpu_volume(p: Params, pat: Pattern, r: Regions) -> tuple[float, float]:
+    """How much more TPU true circles would leave than the hole polygons do,
+    and the chord allowance on it (perimeter x tolerance x depth cut)."""
+    holes = np.asarray(r.holes)
+    radius = np.concatenate([pat.holes[:, 2], pat.edge_holes[:, 2]]) / 2
+    area = shapely.area(holes)
+    depth = np.zeros(len(holes))
+    for region, thick in ((r.outline, p.t3_mm), (r.walls_full, p.t1_mm + p.t2_mm)):
+        shapely.prepare(region)
+        inside = shapely.contains_properly(region, holes)  # the usual case, no overlay needed
+        some = ~inside & shapely.intersects(region, holes)
+        cut = np.zeros(len(holes))
+        cut[inside] = area[inside]
+        cut[some] = shapely.area(shapely.intersection(holes[some], region))
+        depth += cut * thick / area
+    shift = -float(np.sum((np.pi * radius**2 - area) * depth))
+    allowance = float(np.sum(2 * np.pi * radius * p.chord_tol_mm * depth))
+    return shift, allowance
 
 
 def build(p: Params, name: str | None = None) -> Build:
@@ -92,7 +99,7 @@ def build(p: Params, name: str | None = None) -> Build:
         t = now
 
     pat = layout(p)
-    check_design(p, pat)
+    check_design(p, layout(replace(p, modules=1)))  # every module is the same
     lap("layout")
     reg = plan(p, pat)
     lap("regions")
@@ -108,16 +115,17 @@ def build(p: Params, name: str | None = None) -> Build:
     for k, mesh in read_back.items():
         findings += checks.is_closed_mesh(k, mesh)
     planned = {k: sum(region.area * (z1 - z0) for z0, z1, region in v) for k, v in layers.items()}
-    shift, allowance = _exact_tpu_volume(p, reg)
+    shift, allowance = _exact_tpu_volume(p, pat, reg)
     findings += checks.volume_matches("tpu", read_back["tpu"].volume, planned["tpu"], planned["tpu"] + shift, allowance)
     findings += checks.volume_matches("nylon", read_back["nylon"].volume, planned["nylon"], planned["nylon"], 0.0)
     levels = [z for v in layers.values() for z0, z1, _ in v for z in (z0, z1)]
     findings += checks.no_overlap(overlap_volume(solids["tpu"], solids["nylon"], levels))
     findings += checks.layer_multiples(p)
     nozzle = p.printer.nozzle_mm
-    for layer, region in (("base", reg.base), ("walls", reg.walls), ("nylon", reg.nylon), ("cover", reg.top)):
-        findings += checks.thin_features(layer, region, nozzle)
-    channels = shapely.set_precision(reg.strip.difference(shapely.union(reg.walls_full, reg.cover)), tol.GRID_MM)
+    one = reg.module  # widths are checked on one module: the others are its copies
+    for layer in ("base", "walls", "nylon", "top"):
+        findings += checks.thin_features(layer, one[layer], nozzle)
+    channels = shapely.set_precision(one["strip"].difference(shapely.union(one["walls_full"], one["cover"])), tol.GRID_MM)
     findings += checks.thin_features("channels", channels, nozzle)
     lo = min(s.bounds[0][0] for s in solids.values()), min(s.bounds[0][1] for s in solids.values())
     hi = max(s.bounds[1][0] for s in solids.values()), max(s.bounds[1][1] for s in solids.values())

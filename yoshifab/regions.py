@@ -8,7 +8,7 @@ rounded buffers; only the relief holes are polygons, with at most
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
@@ -20,6 +20,7 @@ from .params import Params
 from .pattern import Pattern
 
 _FAR = 1e6  # a half-plane is a box this far out, mm
+_SCALE = round(1 / tol.GRID_MM)  # the grid as GEOS's precision model holds it
 
 
 @dataclass(frozen=True)
@@ -38,6 +39,8 @@ class Regions:
         strip: the base's main strip, one circumference wide.
         outline: the base before the relief holes are cut.
         walls_full: the walls before the relief holes are cut.
+        module: one module's regions (a one-module sheet), of which the
+            others are copies: checks of in-plane widths run on it.
     """
 
     base: shapely.Geometry
@@ -51,6 +54,7 @@ class Regions:
     strip: Polygon
     outline: shapely.Geometry
     walls_full: shapely.Geometry
+    module: dict
 
     def layers(self, p: Params) -> dict[str, list[tuple[float, float, shapely.Geometry]]]:
         """Per material, the (z0, z1, region) slabs that make its solid."""
@@ -106,8 +110,8 @@ def _chord(poly: Polygon, x: float) -> tuple[float, float]:
     return y0, y1
 
 
-def plan(p: Params, pat: Pattern) -> Regions:
-    """Every layer's region of the sheet (pure)."""
+def _tile(p: Params, pat: Pattern) -> dict[str, shapely.Geometry]:
+    """Every layer's region of a sheet, computed directly (exact, slower)."""
     C, H, f = pat.circumference, pat.height, p.seam_overlap_mm
     tris = [Polygon(t) for t in pat.facets]
     seam_idx = np.flatnonzero(pat.seam)
@@ -126,35 +130,15 @@ def plan(p: Params, pat: Pattern) -> Regions:
     walls = shapely.union_all(outer).difference(facet_union)
     walls = walls.difference(shapely.union_all(bands)).intersection(strip)
 
-    # Seam fingers. Right (far) edge: under each seam facet's chord at x = 0,
-    # so that wrapped they lie beneath the facet. Left edge: at each module
-    # mid-line, filling the open channel between the seam facets' walls.
-    right = []
-    for i in seam_idx:
-        y0, y1 = _chord(seam_tris[int(i)], 0.0)
-        right.append(box(C, y0, C + f, y1))
-    left = []
-    by_row = {int(pat.rows[i]): int(i) for i in seam_idx}
-    for j in range(p.modules):
-        lo = Polygon(offset_convex(pat.facets[by_row[2 * j]], p.d3_mm))
-        hi = Polygon(offset_convex(pat.facets[by_row[2 * j + 1]], p.d3_mm))
-        y0, y1 = _chord(lo, 0.0)[1], _chord(hi, 0.0)[0]
-        if y1 > y0:
-            left.append(box(-f, y0, 0.0, y1))
-
-    holes = tuple(circle(x, y, d, p.chord_tol_mm) for x, y, d in np.vstack([pat.holes, pat.edge_holes]))
+    holes = [circle(x, y, d, p.chord_tol_mm) for x, y, d in np.vstack([pat.holes, pat.edge_holes])]
     hole_union = shapely.union_all(holes)
-    outline = shapely.union_all([strip] + right + left)
-    base = outline.difference(hole_union)
-    walls_full, walls = walls, walls.difference(hole_union)
 
     # Nylon: regular facets whole; each seam facet whole right of the seam and,
     # left of it, inset by the seam clearance (it overhangs the base edge and
     # steps down by seam_step_mm there).
     right_half = box(0.0, -_FAR, _FAR, _FAR)
     left_half = box(-_FAR, -_FAR, 0.0, _FAR)
-    facets = []
-    over = []
+    facets, over = [], []
     for i, t in enumerate(tris):
         if i in seam_tris:
             inset = Polygon(offset_convex(pat.facets[i], -p.seam_clearance_mm)).intersection(left_half)
@@ -162,13 +146,94 @@ def plan(p: Params, pat: Pattern) -> Regions:
             over.append(inset)
         else:
             facets.append(t)
-    walls, cover = _snap(walls), _snap(shapely.union_all(tris))
+    walls_full = _snap(walls)
+    cover = _snap(shapely.union_all(tris))
+    outline = _snap(_outline(p, pat))
+    return {
+        "strip": strip, "walls_full": walls_full, "walls": _snap(walls.difference(hole_union)),
+        "nylon": _snap(shapely.union_all(facets)), "overhang": _snap(shapely.union_all(over)),
+        "cover": cover, "top": _snap(shapely.union(walls.difference(hole_union), cover)),
+        "base": _snap(outline.difference(hole_union)), "outline": outline,
+    }
+
+
+def _outline(p: Params, pat: Pattern) -> shapely.Geometry:
+    """The base before holes: the strip and the seam's fingers.
+
+    Right (far) edge: a finger under each seam facet's chord at x = 0, so that
+    wrapped it lies beneath the facet. Left edge: at each module mid-line, a
+    finger filling the open channel between the seam facets' walls.
+    """
+    C, f = pat.circumference, p.seam_overlap_mm
+    seam_idx = np.flatnonzero(pat.seam)
+    right = []
+    for i in seam_idx:
+        y0, y1 = _chord(Polygon(pat.facets[i]), 0.0)
+        right.append(box(C, y0, C + f, y1))
+    by_row = {int(pat.rows[i]): int(i) for i in seam_idx}
+    left = []
+    for j in range(p.modules):
+        lo = Polygon(offset_convex(pat.facets[by_row[2 * j]], p.d3_mm))
+        hi = Polygon(offset_convex(pat.facets[by_row[2 * j + 1]], p.d3_mm))
+        y0, y1 = _chord(lo, 0.0)[1], _chord(hi, 0.0)[0]
+        if y1 > y0:
+            left.append(box(-f, y0, 0.0, y1))
+    return shapely.union_all([box(0.0, 0.0, C, pat.height)] + right + left)
+
+
+def _stack(tile: shapely.Geometry, pitch: float, count: int) -> shapely.Geometry:
+    """``count`` copies of a tile's (disjoint) parts, one tile height apart in y.
+
+    Tiles are moved by whole grid steps (the tile height rounded to the grid),
+    and rounded as GEOS's set_precision rounds (x * scale, rounded, / scale):
+    a tile's top edge and the next tile's bottom edge then land on the very
+    same points, and so do the walls and the base they stand on.
+    """
+    parts = shapely.get_parts(tile)
+    if count == 1 or not len(parts):
+        return tile
+    step = round(pitch * _SCALE)
+    copies = []
+    for j in range(count):
+        copies.extend(shapely.transform(parts, lambda c, j=j: np.round(c * _SCALE + (0.0, j * step)) / _SCALE))
+    return shapely.multipolygons(copies)
+
+
+def plan(p: Params, pat: Pattern) -> Regions:
+    """Every layer's region of the sheet (pure).
+
+    Modules are identical, so one module (a one-module sheet, whose edge
+    half-grooves and half-holes are the interfaces) is computed exactly and
+    stacked; only the base, continuous across modules, is assembled whole.
+    """
+    from .pattern import layout  # one module's layout, in the same frame
+
+    one = replace(p, modules=1)
+    tile = _tile(one, layout(one))
+    dy = 2 * pat.pitch
+    stacked = {k: _stack(tile[k], dy, p.modules) for k in ("walls_full", "walls", "nylon", "overhang", "cover", "top")}
+    holes = tuple(circle(x, y, d, p.chord_tol_mm) for x, y, d in np.vstack([pat.holes, pat.edge_holes]))
+    # The outline from the stacked tile too, so that points the walls and the
+    # base share are computed once (copies computed apart may round apart).
+    outline = _snap(shapely.union_all(shapely.get_parts(_stack(tile["outline"], dy, p.modules))))
+    base = tile["base"] if p.modules == 1 else _base(outline, holes, len(pat.holes))
     return Regions(
-        base=_snap(base), walls=walls, nylon=_snap(shapely.union_all(facets)),
-        overhang=_snap(shapely.union_all(over)), cover=cover,
-        top=_snap(shapely.union(walls, cover)),
-        holes=holes, facets=tuple(facets), strip=strip, outline=_snap(outline), walls_full=_snap(walls_full),
+        base=base, walls=stacked["walls"], nylon=stacked["nylon"], overhang=stacked["overhang"],
+        cover=stacked["cover"], top=stacked["top"], holes=holes, facets=tuple(shapely.get_parts(stacked["nylon"])),
+        strip=box(0.0, 0.0, pat.circumference, pat.height), outline=outline, walls_full=stacked["walls_full"],
+        module=tile,
     )
+
+
+def _base(outline: shapely.Geometry, holes: tuple[Polygon, ...], interior: int) -> shapely.Geometry:
+    """The outline less the holes: interior holes become rings directly when
+    they lie properly inside and apart; the edge notches are cut."""
+    inner, notches = list(holes[:interior]), list(holes[interior:])
+    shell = outline.difference(shapely.union_all(notches)) if notches else outline
+    if (shell.geom_type == "Polygon" and not shell.interiors and all(shapely.contains_properly(shell, inner))
+            and len(shapely.get_parts(shapely.union_all(inner))) == len(inner)):
+        return _snap(Polygon(shell.exterior, [h.exterior for h in inner]))
+    return _snap(shell.difference(shapely.union_all(inner)))
 
 
 def _snap(region: shapely.Geometry) -> shapely.Geometry:
