@@ -110,6 +110,45 @@ def solid(material: str, slabs, method: str = "stack") -> Solid:
     return Solid(material, verts, tris, float(body.volume()), body)
 
 
+def stacked_solid(material: str, module_slabs, step: int, count: int, method: str = "stack") -> Solid:
+    """A solid of ``count`` identical modules from one module's slabs.
+
+    The module's mesh is made once and copied ``step`` grid steps apart in y
+    (the same whole steps the regions were stacked by, so the copies' shared
+    edges land on the very same points). Faces in the planes where copies
+    meet are inside the sheet and dropped; the copies' points there merge.
+    """
+    one = solid(material, module_slabs, method)
+    if count == 1:
+        return one
+    grid = np.round(one.vertices[:, :2] * tol.GRID_SCALE).astype(np.int64)
+    off = np.zeros((count, 1, 2), np.int64)
+    off[:, 0, 1] = np.arange(count) * step
+    keys = (grid[None] + off).reshape(-1, 2)
+    z = np.tile(one.vertices[:, 2], count)
+    tris = (one.triangles[None] + (np.arange(count) * len(grid))[:, None, None]).reshape(-1, 3)
+    joints = np.arange(1, count) * step
+    on_joint = np.isin(keys[:, 1], joints)
+    yk = keys[tris, 1]
+    inner = on_joint[tris].all(axis=1) & (yk[:, 0] == yk[:, 1]) & (yk[:, 1] == yk[:, 2])
+    tris = tris[~inner]
+    # One integer key per point (y, x on the grid; z by level) merges the
+    # copies' shared points; a 1-D unique is much faster than a row unique.
+    levels, zi = np.unique(z, return_inverse=True)
+    kx = keys[:, 0] - keys[:, 0].min()
+    key = (keys[:, 1] * (int(kx.max()) + 1) + kx) * len(levels) + zi.reshape(-1)
+    uniq, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    verts = np.column_stack([keys[first] / tol.GRID_SCALE, z[first]])
+    tris = inverse.reshape(-1)[tris]
+    used, tris = np.unique(tris, return_inverse=True)
+    tris = tris.reshape(-1, 3)
+    verts = verts[used]
+    body = m3d.Manifold(m3d.Mesh64(vert_properties=verts, tri_verts=tris.astype(np.uint64)))
+    if body.status() != m3d.Error.NoError or body.is_empty():
+        raise GeometryError(f"{material}: {count} module copies do not join ({body.status()})")
+    return Solid(material, verts, tris.astype(np.int64), float(body.volume()), body)
+
+
 def overlap_volume(a: Solid, b: Solid, levels) -> float:
     """Volume the two solids share, mm^3, measured on their meshes.
 

@@ -44,6 +44,7 @@ def build(
     out: Annotated[Path, typer.Option(help="output folder")] = Path("out"),
     name: Annotated[Optional[str], typer.Option(help="output name (default: from the parameters)")] = None,
     allow_non_metastable: Annotated[bool, typer.Option(help="build a beta below the Golden Ratio bound")] = False,
+    preview: Annotated[bool, typer.Option(help="also write NAME-preview.png (plan and 3-D view)")] = False,
 ) -> None:
     """Build the sheet: OUT/NAME/NAME-tpu.stl, NAME-nylon.stl and report.json.
 
@@ -70,7 +71,7 @@ def build(
     except YoshifabError as exc:
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(1)
-    paths = write(result, out)
+    paths = write(result, out, preview=preview)
     _summary(result, paths)
     if not result.ok:
         raise typer.Exit(1)

@@ -15,7 +15,7 @@ import numpy as np
 import shapely
 
 from . import checks, tol
-from .bodies import Solid, overlap_volume, solid
+from .bodies import Solid, overlap_volume, stacked_solid
 from .bounds import check_design
 from .checks import Finding, Severity
 from .export.report import report_bytes
@@ -82,8 +82,14 @@ def _exact_tpu_volume(p: Params, pat: Pattern, r: Regions) -> tuple[float, float
     return shift, allowance
 
 
-def build(p: Params, name: str | None = None) -> Build:
+def build(p: Params, name: str | None = None, method: str = "stack") -> Build:
     """Build one design: regions, two solids, their STL bytes, all checks.
+
+    Args:
+        p: the validated design.
+        name: output name; default from the parameters.
+        method: how solids are made, ``"stack"`` (direct faces, default) or
+            ``"csg"`` (manifold3d union of extruded slabs); see bodies.py.
 
     Raises:
         ParamError: a design bound is broken (before any solid is made).
@@ -104,7 +110,7 @@ def build(p: Params, name: str | None = None) -> Build:
     reg = plan(p, pat)
     lap("regions")
     layers = reg.layers(p)
-    solids = {k: solid(k, v) for k, v in layers.items()}
+    solids = {k: stacked_solid(k, v, reg.module_step, p.modules, method) for k, v in reg.module_layers(p).items()}
     lap("solids")
     name = name or design_name(p)
     stl = {f"{name}-{k}.stl": stl_bytes(s) for k, s in solids.items()}
@@ -178,14 +184,22 @@ def _params_dict(p: Params) -> dict:
     return d
 
 
-def write(b: Build, out: Path | str = "out") -> list[Path]:
+def write(b: Build, out: Path | str = "out", preview: bool = False) -> list[Path]:
     """Write a build into ``OUT/NAME/``: the STLs and report.json, atomically.
 
+    Args:
+        preview: also write ``NAME-preview.png`` (needs matplotlib).
+
     A build whose validation failed writes only report.json (and removes the
-    STLs an earlier build of the same name left there).
+    files an earlier build of the same name left there).
     """
     target = Path(out) / b.name
     report = report_bytes(b.report)
+    extra = {}
+    if preview and b.ok:
+        from .export.preview import preview_png
+
+        extra[f"{b.name}-preview.png"] = preview_png(b)
     if not b.ok:
-        return write_files(target, {"report.json": report}, stale=tuple(b.stl))
-    return write_files(target, {**b.stl, "report.json": report})
+        return write_files(target, {"report.json": report}, stale=(*b.stl, f"{b.name}-preview.png"))
+    return write_files(target, {**b.stl, **extra, "report.json": report})

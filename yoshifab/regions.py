@@ -20,7 +20,7 @@ from .params import Params
 from .pattern import Pattern
 
 _FAR = 1e6  # a half-plane is a box this far out, mm
-_SCALE = round(1 / tol.GRID_MM)  # the grid as GEOS's precision model holds it
+_SCALE = tol.GRID_SCALE
 
 
 @dataclass(frozen=True)
@@ -41,6 +41,7 @@ class Regions:
         walls_full: the walls before the relief holes are cut.
         module: one module's regions (a one-module sheet), of which the
             others are copies: checks of in-plane widths run on it.
+        module_step: the copies' spacing in y, in grid steps (tol.GRID_MM).
     """
 
     base: shapely.Geometry
@@ -55,14 +56,25 @@ class Regions:
     outline: shapely.Geometry
     walls_full: shapely.Geometry
     module: dict
+    module_step: int
 
     def layers(self, p: Params) -> dict[str, list[tuple[float, float, shapely.Geometry]]]:
         """Per material, the (z0, z1, region) slabs that make its solid."""
-        t1, t2, t3 = p.t1_mm, p.t2_mm, p.t3_mm
-        return {
-            "tpu": [(0.0, t3, self.base), (t3, t3 + t1, self.walls), (t3 + t1, t3 + t1 + t2, self.top)],
-            "nylon": [(t3 - p.seam_step_mm, t3, self.overhang), (t3, t3 + t1, self.nylon)],
-        }
+        return layer_stack(p, vars(self))
+
+    def module_layers(self, p: Params) -> dict[str, list[tuple[float, float, shapely.Geometry]]]:
+        """The same for one module, of which the sheet is ``p.modules`` copies
+        ``module_step`` grid steps apart in y."""
+        return layer_stack(p, self.module)
+
+
+def layer_stack(p: Params, r) -> dict[str, list[tuple[float, float, shapely.Geometry]]]:
+    """The process as data: which region fills which heights, per material."""
+    t1, t2, t3 = p.t1_mm, p.t2_mm, p.t3_mm
+    return {
+        "tpu": [(0.0, t3, r["base"]), (t3, t3 + t1, r["walls"]), (t3 + t1, t3 + t1 + t2, r["top"])],
+        "nylon": [(t3 - p.seam_step_mm, t3, r["overhang"]), (t3, t3 + t1, r["nylon"])],
+    }
 
 
 def offset_convex(poly: np.ndarray, d: float) -> np.ndarray:
@@ -221,7 +233,7 @@ def plan(p: Params, pat: Pattern) -> Regions:
         base=base, walls=stacked["walls"], nylon=stacked["nylon"], overhang=stacked["overhang"],
         cover=stacked["cover"], top=stacked["top"], holes=holes, facets=tuple(shapely.get_parts(stacked["nylon"])),
         strip=box(0.0, 0.0, pat.circumference, pat.height), outline=outline, walls_full=stacked["walls_full"],
-        module=tile,
+        module=tile, module_step=round(dy * _SCALE),
     )
 
 

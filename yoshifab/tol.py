@@ -36,3 +36,7 @@ LAYER_EPS_MM = 1e-6
 #: Every plan-view region is snapped to this grid, mm, so that one point
 #: computed in two layers is one vertex (far below WELD_TOL_MM).
 GRID_MM = 1e-6
+
+#: The same grid as GEOS's precision model holds it (a whole scale factor):
+#: coordinates on the grid are round(x * GRID_SCALE) / GRID_SCALE.
+GRID_SCALE = round(1 / GRID_MM)

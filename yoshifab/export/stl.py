@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 
+import numpy as np
 import trimesh
 
 from ..bodies import Solid
@@ -20,5 +21,10 @@ def stl_bytes(solid: Solid) -> bytes:
 
 
 def read_stl(data: bytes) -> trimesh.Trimesh:
-    """Read STL bytes back as a reader would: vertices merged by position."""
-    return trimesh.Trimesh(**trimesh.exchange.stl.load_stl(io.BytesIO(data)))
+    """Read STL bytes back as a slicer does: corners at the same float32
+    position are one vertex (exact equality; no tolerance hides near misses)."""
+    raw = trimesh.exchange.stl.load_stl(io.BytesIO(data))
+    corners = np.ascontiguousarray(raw["vertices"], dtype=np.float64)
+    rows = corners.view(np.dtype((np.void, corners.dtype.itemsize * 3))).ravel()
+    _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+    return trimesh.Trimesh(corners[first], inverse.reshape(-1, 3), process=False)
