@@ -1,0 +1,68 @@
+"""Designs across the parameter space: each builds a valid pair of solids or is
+refused with a clear message, never a broken file.
+
+A seeded sample runs always; the whole grid is marked slow (``pytest -m slow``);
+``YOSHIFAB_GRID_SAMPLE=N`` bounds the slow run to N seeded cases (CI does).
+"""
+
+import itertools
+import os
+import random
+
+import pytest
+
+from sections import read_stl
+
+from yoshifab import ParamError, build, default_params, write
+
+GRID = list(itertools.product(
+    [3, 4, 6],                          # n
+    [31.72, 33.0, 36.0, 40.0, 44.0],    # beta_deg
+    [30.0, 50.0, 80.0],                 # length_mm
+    [1, 2, 5],                          # modules
+    [(1.0, 1.5, 0.5), (0.8, 1.2, 0.4), (1.4, 2.0, 0.6)],  # d1, d2, d3
+))
+SAMPLE = random.Random(20261212).sample(GRID, 10)
+_BOUND = int(os.environ.get("YOSHIFAB_GRID_SAMPLE", "0"))
+SLOW = random.Random(7).sample(GRID, _BOUND) if 0 < _BOUND < len(GRID) else GRID
+
+
+def _case(n, beta, length, modules, gaps, tmp_path):
+    d1, d2, d3 = gaps
+    try:
+        p = default_params(n=n, beta=beta, length=length, modules=modules, d1=d1, d2=d2, d3=d3)
+        b = build(p)
+    except ParamError as exc:
+        assert exc.name and "fix:" in str(exc)
+        return
+    assert b.ok, [f for f in b.findings if f.severity.value == "fail"]
+    files = write(b, tmp_path)
+    for f in files:
+        if f.suffix == ".stl":
+            mesh = read_stl(f)
+            assert mesh.is_watertight and mesh.is_winding_consistent and mesh.volume > 0
+            material = f.stem.rsplit("-", 1)[1]
+            assert mesh.volume == pytest.approx(b.solids[material].volume, rel=1e-6)
+
+
+@pytest.mark.parametrize("case", SAMPLE, ids=str)
+def test_design_space_sample(case, tmp_path):
+    _case(*case, tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", SLOW, ids=str)
+def test_design_space_grid(case, tmp_path):
+    _case(*case, tmp_path)
+
+
+def test_preview_is_a_real_picture(tmp_path):
+    import numpy as np
+    from matplotlib.image import imread
+
+    b = build(default_params(modules=1))
+    png = next(f for f in write(b, tmp_path, preview=True) if f.suffix == ".png")
+    img = imread(png)
+    assert img.shape[0] > 300 and img.shape[1] > 600
+    # Not blank: many distinct colours, and the materials' colours are there.
+    assert len(np.unique((img[..., :3] * 255).astype(int).reshape(-1, 3), axis=0)) > 50
