@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import sys
 import tomllib
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -263,13 +263,6 @@ def make_params(merged: Mapping[str, Any], overrides: Mapping[str, Any] | None =
 def default_params(**overrides: Any) -> Params:
     """The default design (``profiles/table2.toml``) with optional overrides."""
     return make_params(load_profile("table2"), overrides)
-
-
-def with_changes(p: Params, **changes: Any) -> Params:
-    """A validated copy of ``p`` with some design fields changed."""
-    q = replace(p, **{ALIASES.get(k, k): v for k, v in changes.items()})
-    validate(q)
-    return q
 
 
 def validate(p: Params) -> None:
