@@ -95,15 +95,18 @@ def test_default_build_writes_the_files(tmp_path):
     assert result.exit_code == 0, result.output
     folder = out / "yoshimura-n3-b31.72-L50-m3"
     names = sorted(p.name for p in folder.iterdir())
-    assert names == ["report.json", "yoshimura-n3-b31.72-L50-m3-nylon.stl", "yoshimura-n3-b31.72-L50-m3-tpu.stl"]
+    stem = "yoshimura-n3-b31.72-L50-m3"
+    assert names == sorted(["report.json", f"{stem}.3mf", f"{stem}-nylon.stl", f"{stem}-tpu.stl",
+                            f"{stem}-pattern.svg", f"{stem}.fold"])
     report = json.loads((folder / "report.json").read_text())
     assert report["params"]["beta_deg"] == 31.72
-    assert set(report["timings_s"]) == {"layout", "regions", "solids", "export", "checks"}
+    assert report["outputs"]["files"] == names
+    assert set(report["timings_s"]) == {"layout", "regions", "solids", "stl", "checks", "3mf", "pattern"}
 
 
 def test_same_input_same_bytes(tmp_path):
     a, b = build(default_params()), build(default_params())
-    assert a.stl == b.stl
+    assert a.files == b.files
     ra, rb = dict(a.report), dict(b.report)
     ra.pop("timings_s"), rb.pop("timings_s")
     assert ra == rb
@@ -120,7 +123,7 @@ def test_api_writes_nothing_until_asked(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
     assert b.regions.nylon.area > 0 and set(b.solids) == {"tpu", "nylon"}
     write(b, tmp_path / "o")
-    assert len(list((tmp_path / "o" / b.name).iterdir())) == 3
+    assert len(list((tmp_path / "o" / b.name).iterdir())) == 6
 
 
 def test_api_raises_param_error():

@@ -5,7 +5,7 @@ The Python API::
     from yoshifab import build, default_params, write
     b = build(default_params(modules=4))   # nothing written yet
     b.report["derived"]["mass_g"]
-    write(b, "out")                         # OUT/NAME/*.stl + report.json
+    write(b, "out")                         # OUT/NAME/: 3MF, STLs, SVG, FOLD, report.json
 """
 
 from .errors import CheckFailed, GeometryError, ParamError, YoshifabError

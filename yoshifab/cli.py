@@ -45,8 +45,10 @@ def build(
     name: Annotated[Optional[str], typer.Option(help="output name (default: from the parameters)")] = None,
     allow_non_metastable: Annotated[bool, typer.Option(help="build a beta below the Golden Ratio bound")] = False,
     preview: Annotated[bool, typer.Option(help="also write NAME-preview.png (plan and 3-D view)")] = False,
+    flavor: Annotated[str, typer.Option("--3mf-flavor", help="3MF for prusa (also Orca), cura or bambu")] = "prusa",
 ) -> None:
-    """Build the sheet: OUT/NAME/NAME-tpu.stl, NAME-nylon.stl and report.json.
+    """Build the sheet into OUT/NAME/: NAME.3mf, NAME-tpu.stl, NAME-nylon.stl,
+    NAME-pattern.svg, NAME.fold and report.json.
 
     Exit 0 on success, 2 on bad input (nothing written), 1 when validation
     fails (only report.json is written, saying why).
@@ -60,12 +62,16 @@ def build(
             overrides[key] = value
     if allow_non_metastable:
         overrides["allow_non_metastable"] = True
+    from .export.threemf import FLAVORS
+
+    if flavor not in FLAVORS:
+        _fail_input(f"3mf-flavor: {flavor!r} is not a flavour; fix: use one of {', '.join(FLAVORS)}")
     if name is not None and (not name.strip() or "/" in name or name.startswith(".")):
         _fail_input(f"name: {name!r} is not a plain file name; fix: give e.g. --name my-boom")
     try:
         params = make_params(load_profile(profile), overrides)
         from .pipeline import build as run_build, write
-        result = run_build(params, name=name)
+        result = run_build(params, name=name, flavor=flavor)
     except ParamError as exc:
         _fail_input(exc)
     except YoshifabError as exc:

@@ -19,7 +19,10 @@ from .bodies import Solid, overlap_volume, stacked_solid
 from .bounds import check_design
 from .checks import Finding, Severity
 from .export.report import report_bytes
+from .export.fold import fold_bytes
 from .export.stl import read_stl, stl_bytes
+from .export.svg import svg_bytes
+from .export.threemf import threemf_bytes
 from .export.write import write_files
 from .kinematics import folded_state
 from .params import GOLDEN_BETA_DEG, Params
@@ -37,7 +40,8 @@ class Build:
         params: the validated design.
         name: the output name (``yoshimura-n3-b31.7175-L50-m3``).
         pattern, regions, solids: the pipeline's stages.
-        stl: file name -> binary STL bytes, one per material.
+        files: file name -> bytes of every output but the report: the 3MF,
+            one binary STL per material, the SVG pattern and the FOLD file.
         findings: every validation result.
         report: the report as a JSON-ready dict.
     """
@@ -47,7 +51,7 @@ class Build:
     pattern: Pattern
     regions: Regions
     solids: dict[str, Solid]
-    stl: dict[str, bytes]
+    files: dict[str, bytes]
     findings: tuple[Finding, ...]
     report: dict
 
@@ -82,7 +86,7 @@ def _exact_tpu_volume(p: Params, pat: Pattern, r: Regions) -> tuple[float, float
     return shift, allowance
 
 
-def build(p: Params, name: str | None = None, method: str = "stack") -> Build:
+def build(p: Params, name: str | None = None, method: str = "stack", flavor: str = "prusa") -> Build:
     """Build one design: regions, two solids, their STL bytes, all checks.
 
     Args:
@@ -90,6 +94,8 @@ def build(p: Params, name: str | None = None, method: str = "stack") -> Build:
         name: output name; default from the parameters.
         method: how solids are made, ``"stack"`` (direct faces, default) or
             ``"csg"`` (manifold3d union of extruded slabs); see bodies.py.
+        flavor: the 3MF's slicer flavour, ``prusa`` (also Orca), ``cura`` or
+            ``bambu``; see export/threemf.py.
 
     Raises:
         ParamError: a design bound is broken (before any solid is made).
@@ -114,7 +120,7 @@ def build(p: Params, name: str | None = None, method: str = "stack") -> Build:
     lap("solids")
     name = name or design_name(p)
     stl = {f"{name}-{k}.stl": stl_bytes(s) for k, s in solids.items()}
-    lap("export")
+    lap("stl")
 
     findings: list[Finding] = []
     read_back = {k: read_stl(stl[f"{name}-{k}.stl"]) for k in solids}
@@ -175,7 +181,16 @@ def build(p: Params, name: str | None = None, method: str = "stack") -> Build:
         "findings": [f.to_dict() for f in findings],
         "timings_s": timings,
     }
-    return Build(p, name, pat, reg, solids, stl, tuple(findings), report)
+    b = Build(p, name, pat, reg, solids, {}, tuple(findings), report)
+    if not b.ok:  # nothing but the report will be written
+        return replace(b, files=stl)
+    files = {f"{name}.3mf": threemf_bytes(b, flavor), **stl}
+    lap("3mf")
+    files[f"{name}-pattern.svg"] = svg_bytes(b)
+    files[f"{name}.fold"] = fold_bytes(b)
+    lap("pattern")
+    report["outputs"] = {"3mf_flavor": flavor, "files": sorted([*files, "report.json"])}
+    return replace(b, files=files)
 
 
 def _params_dict(p: Params) -> dict:
@@ -201,5 +216,7 @@ def write(b: Build, out: Path | str = "out", preview: bool = False) -> list[Path
 
         extra[f"{b.name}-preview.png"] = preview_png(b)
     if not b.ok:
-        return write_files(target, {"report.json": report}, stale=(*b.stl, f"{b.name}-preview.png"))
-    return write_files(target, {**b.stl, **extra, "report.json": report})
+        stale = (f"{b.name}.3mf", f"{b.name}-tpu.stl", f"{b.name}-nylon.stl", f"{b.name}-pattern.svg",
+                 f"{b.name}.fold", f"{b.name}-preview.png")
+        return write_files(target, {"report.json": report}, stale=stale)
+    return write_files(target, {**b.files, **extra, "report.json": report})
