@@ -149,6 +149,18 @@ def stacked_solid(material: str, module_slabs, step: int, count: int, method: st
     return Solid(material, verts, tris.astype(np.int64), float(body.volume()), body)
 
 
+def mesh_status(vertices: np.ndarray, triangles: np.ndarray) -> tuple[str, float]:
+    """manifold3d's verdict on a triangle mesh, and its volume (0 if not valid).
+
+    ``NoError`` means every edge joins exactly two triangles with opposite
+    orientation: closed and consistently oriented.
+    """
+    body = m3d.Manifold(m3d.Mesh64(vert_properties=np.ascontiguousarray(vertices, np.float64),
+                                   tri_verts=np.ascontiguousarray(triangles, np.uint64)))
+    status = body.status().name
+    return status, float(body.volume()) if status == "NoError" else 0.0
+
+
 def overlap_volume(a: Solid, b: Solid, levels) -> float:
     """Volume the two solids share, mm^3, measured on their meshes.
 

@@ -12,7 +12,6 @@ from enum import Enum
 
 import numpy as np
 import shapely
-import trimesh
 
 from . import tol
 from .params import Params
@@ -52,27 +51,24 @@ def _f(check, where, value, limit, ok, message, bad=Severity.FAIL):
     return Finding(check, where, float(value), float(limit), Severity.PASS if ok else bad, message)
 
 
-def is_closed_mesh(body: str, mesh: trimesh.Trimesh) -> list[Finding]:
+def is_closed_mesh(body: str, vertices: np.ndarray, triangles: np.ndarray, status: str, volume: float) -> list[Finding]:
     """Closed, consistently oriented, positive volume, no degenerate triangles.
 
-    ``mesh`` is the body as read back from its written STL bytes (vertices
-    merged by position), so float32 rounding is part of what is checked.
+    The mesh is the body as read back from its written STL bytes (corners
+    merged by position), so float32 rounding is part of what is checked;
+    ``status`` is manifold3d's verdict on that mesh (``NoError`` only for a
+    closed, oriented 2-manifold) and ``volume`` its enclosed volume.
     """
-    areas = mesh.area_faces
-    degenerate = int(np.count_nonzero(areas < 1e-9))
-    open_edges = 0
-    if not mesh.is_watertight:  # count them only when there are some
-        _, counts = np.unique(mesh.edges_sorted, axis=0, return_counts=True)
-        open_edges = max(1, int(np.count_nonzero(counts != 2)))
-    where_bad = ""
-    if degenerate:
-        where_bad = f" first at {np.round(mesh.triangles_center[areas < 1e-9][0], 3).tolist()}"
+    tri = vertices[triangles]
+    areas = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    bad = areas < 1e-9
+    degenerate = int(np.count_nonzero(bad))
+    where_bad = f" first at {np.round(tri[bad][0].mean(0), 3).tolist()}" if degenerate else ""
+    closed = status == "NoError"
     return [
-        _f("manifold.closed", body, open_edges, 0, open_edges == 0 and mesh.is_watertight,
-           f"{open_edges} edges not shared by exactly two triangles"),
-        _f("manifold.oriented", body, 0 if mesh.is_winding_consistent else 1, 0, mesh.is_winding_consistent,
-           "triangle winding is consistent" if mesh.is_winding_consistent else "triangle winding is inconsistent"),
-        _f("manifold.volume", body, mesh.volume, 0, mesh.volume > 0, f"enclosed volume {mesh.volume:.6g} mm^3"),
+        _f("manifold.closed", body, 0 if closed else 1, 0, closed,
+           "closed, consistently oriented 2-manifold" if closed else f"not a closed oriented 2-manifold ({status})"),
+        _f("manifold.volume", body, volume, 0, volume > 0, f"enclosed volume {volume:.6g} mm^3"),
         _f("manifold.degenerate", body, degenerate, 0, degenerate == 0,
            f"{degenerate} triangles of zero area{where_bad}"),
     ]

@@ -15,7 +15,7 @@ import numpy as np
 import shapely
 
 from . import checks, tol
-from .bodies import Solid, overlap_volume, stacked_solid
+from .bodies import Solid, mesh_status, overlap_volume, stacked_solid
 from .bounds import check_design
 from .checks import Finding, Severity
 from .export.report import report_bytes
@@ -124,12 +124,14 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
 
     findings: list[Finding] = []
     read_back = {k: read_stl(stl[f"{name}-{k}.stl"]) for k in solids}
-    for k, mesh in read_back.items():
-        findings += checks.is_closed_mesh(k, mesh)
+    volumes = {}
+    for k, (verts, tris) in read_back.items():
+        status, volumes[k] = mesh_status(verts, tris)
+        findings += checks.is_closed_mesh(k, verts, tris, status, volumes[k])
     planned = {k: sum(region.area * (z1 - z0) for z0, z1, region in v) for k, v in layers.items()}
     shift, allowance = _exact_tpu_volume(p, pat, reg)
-    findings += checks.volume_matches("tpu", read_back["tpu"].volume, planned["tpu"], planned["tpu"] + shift, allowance)
-    findings += checks.volume_matches("nylon", read_back["nylon"].volume, planned["nylon"], planned["nylon"], 0.0)
+    findings += checks.volume_matches("tpu", volumes["tpu"], planned["tpu"], planned["tpu"] + shift, allowance)
+    findings += checks.volume_matches("nylon", volumes["nylon"], planned["nylon"], planned["nylon"], 0.0)
     levels = [z for v in layers.values() for z0, z1, _ in v for z in (z0, z1)]
     findings += checks.no_overlap(overlap_volume(solids["tpu"], solids["nylon"], levels))
     findings += checks.layer_multiples(p)
@@ -154,7 +156,6 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
     lap("checks")
 
     fold = folded_state(p.n, p.beta_deg)
-    volumes = {k: read_back[k].volume for k in solids}
     mass = {"tpu": volumes["tpu"] * p.tpu.density_g_cm3 / 1000, "nylon": volumes["nylon"] * p.nylon.density_g_cm3 / 1000}
     report = {
         "yoshifab": __version__,

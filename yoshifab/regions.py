@@ -239,12 +239,17 @@ def plan(p: Params, pat: Pattern) -> Regions:
 
 def _base(outline: shapely.Geometry, holes: tuple[Polygon, ...], interior: int) -> shapely.Geometry:
     """The outline less the holes: interior holes become rings directly when
-    they lie properly inside and apart; the edge notches are cut."""
-    inner, notches = list(holes[:interior]), list(holes[interior:])
-    shell = outline.difference(shapely.union_all(notches)) if notches else outline
-    if (shell.geom_type == "Polygon" and not shell.interiors and all(shapely.contains_properly(shell, inner))
-            and len(shapely.get_parts(shapely.union_all(inner))) == len(inner)):
-        return _snap(Polygon(shell.exterior, [h.exterior for h in inner]))
+    they lie properly inside and apart (an overlay of thousands of holes is
+    the slow way to the same polygon); the edge notches are cut."""
+    inner = shapely.set_precision(np.asarray(holes[:interior]), tol.GRID_MM)  # each small: cheap
+    notches = list(holes[interior:])
+    shell = _snap(outline.difference(shapely.union_all(notches))) if notches else outline
+    if shell.geom_type == "Polygon" and not shell.interiors:
+        shapely.prepare(shell)
+        a, b = shapely.STRtree(inner).query(inner, predicate="intersects")
+        if np.all(shapely.contains_properly(shell, inner)) and np.all(a == b):
+            # Shell and holes are on the grid already: no snapping of the whole.
+            return shapely.normalize(Polygon(shell.exterior, [h.exterior for h in inner]))
     return _snap(shell.difference(shapely.union_all(inner)))
 
 

@@ -110,4 +110,5 @@ def fold_bytes(build) -> bytes:
         "edges_foldAngle": [round(a, 6) if s in "MV" else 0 for a, s in zip(angles.tolist(), assignment)],
         "faces_vertices": faces.tolist(),
     }
-    return (json.dumps(doc, indent=1) + "\n").encode()
+    # Compact: with an indent the json module falls back to its slow Python encoder.
+    return (json.dumps(doc, separators=(",", ":")) + "\n").encode()

@@ -1,30 +1,44 @@
-"""Binary STL, millimetres, the solid's own coordinates."""
+"""Binary STL, millimetres, the solid's own coordinates.
+
+Binary STL is an 80-byte header, a triangle count, and 50 bytes a triangle
+(normal, three corners, all float32, and a 16-bit attribute): one numpy
+record array each way. Written here rather than through trimesh so that a
+build does not pay trimesh's import (0.1 s of a 0.6 s command); the tests
+read every file back with trimesh, an independent reader.
+"""
 
 from __future__ import annotations
 
-import io
-
 import numpy as np
-import trimesh
 
 from ..bodies import Solid
 
-
-def to_mesh(solid: Solid) -> trimesh.Trimesh:
-    """The solid as a trimesh, unprocessed (vertex order kept)."""
-    return trimesh.Trimesh(solid.vertices, solid.triangles, process=False)
+_RECORD = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attr", "<u2")])
+_HEADER = b"binary STL written by yoshifab; units: millimetres".ljust(80, b" ")
 
 
 def stl_bytes(solid: Solid) -> bytes:
     """Binary STL of one solid. Deterministic: the header carries no date."""
-    return trimesh.exchange.stl.export_stl(to_mesh(solid))
+    tri = solid.vertices[solid.triangles]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    rec = np.zeros(len(tri), _RECORD)
+    rec["normal"] = n
+    rec["corners"] = tri
+    return _HEADER + np.uint32(len(tri)).tobytes() + rec.tobytes()
 
 
-def read_stl(data: bytes) -> trimesh.Trimesh:
-    """Read STL bytes back as a slicer does: corners at the same float32
-    position are one vertex (exact equality; no tolerance hides near misses)."""
-    raw = trimesh.exchange.stl.load_stl(io.BytesIO(data))
-    corners = np.ascontiguousarray(raw["vertices"], dtype=np.float64)
-    rows = corners.view(np.dtype((np.void, corners.dtype.itemsize * 3))).ravel()
+def read_stl(data: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """Read binary STL bytes as a slicer does: corners at the same float32
+    position are one vertex (exact equality; no tolerance hides a near miss).
+
+    Returns:
+        vertices (V, 3) float64 (the stored float32 values), triangles (T, 3).
+    """
+    count = int(np.frombuffer(data, "<u4", 1, 80)[0])
+    if len(data) != 84 + count * _RECORD.itemsize:
+        raise ValueError(f"not a binary STL: {len(data)} bytes for {count} triangles")
+    corners = np.frombuffer(data, _RECORD, count, 84)["corners"].reshape(-1, 3)
+    rows = np.ascontiguousarray(corners).view(np.dtype((np.void, 12))).ravel()
     _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
-    return trimesh.Trimesh(corners[first], inverse.reshape(-1, 3), process=False)
+    return corners[first].astype(np.float64), inverse.reshape(-1, 3).astype(np.int64)
