@@ -84,6 +84,8 @@ def main() -> None:
                                  f"({'met' if r['whole_s'] <= t['whole'] and r['geometry_s'] <= t['geometry'] else 'MISSED'})")
         print(f"| {r['modules']} | {r['facets']} | {r['geometry_s']:.3f} | {r['geometry_csg_s']:.3f} | {r['whole_s']:.3f} "
               f"| {r['peak_rss_mib']:.0f} | {r['triangles']['tpu']} / {r['triangles']['nylon']} | {tgt} |")
+    for r in rows:
+        print(f"stages at {r['modules']} modules, s: " + ", ".join(f"{k} {v:.3f}" for k, v in r["stages_s"].items()))
     if len(rows) >= 2:
         a0, a1 = rows[0], rows[-1]
         slope = (a1["geometry_s"] - a0["geometry_s"]) / (a1["facets"] - a0["facets"])
