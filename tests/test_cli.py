@@ -138,3 +138,15 @@ def test_console_script_exit_status(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 2 and "beta_deg" in proc.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_3mf_flavour_flag(tmp_path):
+    result, out = run(tmp_path, "--modules", "1", "--3mf-flavor", "cura", "--name", "c")
+    assert result.exit_code == 0
+    import zipfile
+
+    with zipfile.ZipFile(out / "c" / "c.3mf") as z:
+        assert "cura:extruder_nr" in z.read("3D/3dmodel.model").decode()
+    bad, out2 = run(tmp_path / "b", "--3mf-flavor", "slic3r")
+    assert bad.exit_code == 2 and "3mf-flavor" in bad.stderr and "prusa, cura, bambu" in bad.stderr
+    assert not out2.exists()
