@@ -86,8 +86,21 @@ def _exact_tpu_volume(p: Params, pat: Pattern, r: Regions) -> tuple[float, float
     return shift, allowance
 
 
+class _Clock:
+    """Seconds per stage, in the order the stages ran."""
+
+    def __init__(self):
+        self.timings: dict[str, float] = {}
+        self._t = time.perf_counter()
+
+    def lap(self, stage: str) -> None:
+        now = time.perf_counter()
+        self.timings[stage] = round(now - self._t, 6)
+        self._t = now
+
+
 def build(p: Params, name: str | None = None, method: str = "stack", flavor: str = "prusa") -> Build:
-    """Build one design: regions, two solids, their STL bytes, all checks.
+    """Build one design: regions, two solids, the bytes of every file, all checks.
 
     Args:
         p: the validated design.
@@ -101,33 +114,49 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
         ParamError: a design bound is broken (before any solid is made).
         GeometryError: a stage could not make a valid value.
     """
-    timings = {}
-    t = time.perf_counter()
-
-    def lap(stage):
-        nonlocal t
-        now = time.perf_counter()
-        timings[stage] = round(now - t, 6)
-        t = now
-
+    clock = _Clock()
     pat = layout(p)
     check_design(p, layout(replace(p, modules=1)))  # every module is the same
-    lap("layout")
+    clock.lap("layout")
     reg = plan(p, pat)
-    lap("regions")
-    layers = reg.layers(p)
+    clock.lap("regions")
     solids = {k: stacked_solid(k, v, reg.module_step, p.modules, method) for k, v in reg.module_layers(p).items()}
-    lap("solids")
+    clock.lap("solids")
     name = name or design_name(p)
     stl = {f"{name}-{k}.stl": stl_bytes(s) for k, s in solids.items()}
-    lap("stl")
+    clock.lap("stl")
+    findings, volumes = _validate(p, pat, reg, solids, {k: stl[f"{name}-{k}.stl"] for k in solids})
+    clock.lap("checks")
+    report = {
+        "yoshifab": __version__,
+        "name": name,
+        "verdict": checks.verdict(findings).value,
+        "params": _params_dict(p),
+        "derived": _derived(p, pat, reg, solids, volumes),
+        "findings": [f.to_dict() for f in findings],
+    }
+    draft = Build(p, name, pat, reg, solids, {}, tuple(findings), report)
+    if not draft.ok:  # nothing but the report will be written
+        return replace(draft, report={**report, "timings_s": clock.timings})
+    files = {f"{name}.3mf": threemf_bytes(draft, flavor), **stl}
+    clock.lap("3mf")
+    files[f"{name}-pattern.svg"] = svg_bytes(draft)
+    files[f"{name}.fold"] = fold_bytes(draft)
+    clock.lap("pattern")
+    outputs = {"3mf_flavor": flavor, "files": sorted([*files, "report.json"])}
+    return replace(draft, files=files, report={**report, "outputs": outputs, "timings_s": clock.timings})
 
+
+def _validate(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], stl: dict[str, bytes]):
+    """Every check of SPEC section 4 that needs no kinematics; the findings and
+    the volumes of the solids as read back from their STL bytes."""
     findings: list[Finding] = []
-    read_back = {k: read_stl(stl[f"{name}-{k}.stl"]) for k in solids}
     volumes = {}
-    for k, (verts, tris) in read_back.items():
+    for k, data in stl.items():
+        verts, tris = read_stl(data)
         status, volumes[k] = mesh_status(verts, tris)
         findings += checks.is_closed_mesh(k, verts, tris, status, volumes[k])
+    layers = reg.layers(p)
     planned = {k: sum(region.area * (z1 - z0) for z0, z1, region in v) for k, v in layers.items()}
     shift, allowance = _exact_tpu_volume(p, pat, reg)
     findings += checks.volume_matches("tpu", volumes["tpu"], planned["tpu"], planned["tpu"] + shift, allowance)
@@ -141,10 +170,8 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
         findings += checks.thin_features(layer, one[layer], nozzle)
     channels = shapely.set_precision(one["strip"].difference(shapely.union(one["walls_full"], one["cover"])), tol.GRID_MM)
     findings += checks.thin_features("channels", channels, nozzle)
-    lo = min(s.bounds[0][0] for s in solids.values()), min(s.bounds[0][1] for s in solids.values())
-    hi = max(s.bounds[1][0] for s in solids.values()), max(s.bounds[1][1] for s in solids.values())
-    size = (hi[0] - lo[0], hi[1] - lo[1])
-    findings += checks.bed_fit(p, size)
+    lo, hi = _sheet_box(solids)
+    findings += checks.bed_fit(p, tuple(hi - lo))
     findings += checks.overhang(reg.overhang.area)
     if p.n != 3:
         findings.append(Finding("design.metastable", "beta_deg", p.beta_deg, GOLDEN_BETA_DEG, Severity.INFO,
@@ -153,45 +180,39 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
     elif p.beta_deg < GOLDEN_BETA_DEG:
         findings.append(Finding("design.metastable", "beta_deg", p.beta_deg, GOLDEN_BETA_DEG, Severity.WARN,
                                 "below the Golden Ratio bound: built on request, not meta-stable"))
-    lap("checks")
+    return findings, volumes
 
+
+def _sheet_box(solids: dict[str, Solid]) -> tuple[np.ndarray, np.ndarray]:
+    """Plan (x, y) bounding box of all solids."""
+    lo = np.min([s.bounds[0][:2] for s in solids.values()], axis=0)
+    hi = np.max([s.bounds[1][:2] for s in solids.values()], axis=0)
+    return lo, hi
+
+
+def _derived(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], volumes: dict[str, float]) -> dict:
+    """The report's derived geometry: the numbers a designer reads first."""
     fold = folded_state(p.n, p.beta_deg)
-    mass = {"tpu": volumes["tpu"] * p.tpu.density_g_cm3 / 1000, "nylon": volumes["nylon"] * p.nylon.density_g_cm3 / 1000}
-    report = {
-        "yoshifab": __version__,
-        "name": name,
-        "verdict": checks.verdict(findings).value,
-        "params": _params_dict(p),
-        "derived": {
-            "facet_height_w_mm": pat.w, "groove_g1_mm": pat.g1, "groove_g2_mm": pat.g2,
-            "row_pitch_mm": pat.pitch, "column_period_mm": pat.period,
-            "circumference_mm": pat.circumference, "base_height_mm": pat.height,
-            "sheet_size_mm": [size[0], size[1], p.top_mm], "sheet_origin_mm": [lo[0], lo[1], 0.0],
-            "facets": int(len(pat.facets)), "relief_holes": int(len(pat.holes)),
-            "edge_notches": int(len(pat.edge_holes)), "hole_pair_spacing_mm": 2 * pat.hole_offset,
-            "hole_segments": {"r1": segments_for(p.r1_mm, p.chord_tol_mm), "r2": segments_for(p.r2_mm, p.chord_tol_mm)},
-            "folded_theta_deg": math.degrees(fold.theta_rad),
-            "folded_height_mm": fold.height_over_L * p.length_mm,
-            "folded_height_over_L": fold.height_over_L,
-            "plan_area_mm2": {"base": reg.base.area, "walls": reg.walls.area, "nylon": reg.nylon.area,
-                              "overhang": reg.overhang.area, "cover": reg.cover.area},
-            "volume_mm3": volumes,
-            "mass_g": mass,
-            "triangles": {k: int(len(s.triangles)) for k, s in solids.items()},
-        },
-        "findings": [f.to_dict() for f in findings],
-        "timings_s": timings,
+    lo, hi = _sheet_box(solids)
+    density = {"tpu": p.tpu.density_g_cm3, "nylon": p.nylon.density_g_cm3}
+    return {
+        "facet_height_w_mm": pat.w, "groove_g1_mm": pat.g1, "groove_g2_mm": pat.g2,
+        "row_pitch_mm": pat.pitch, "column_period_mm": pat.period,
+        "circumference_mm": pat.circumference, "base_height_mm": pat.height,
+        "sheet_size_mm": [float(hi[0] - lo[0]), float(hi[1] - lo[1]), p.top_mm],
+        "sheet_origin_mm": [float(lo[0]), float(lo[1]), 0.0],
+        "facets": int(len(pat.facets)), "relief_holes": int(len(pat.holes)),
+        "edge_notches": int(len(pat.edge_holes)), "hole_pair_spacing_mm": 2 * pat.hole_offset,
+        "hole_segments": {"r1": segments_for(p.r1_mm, p.chord_tol_mm), "r2": segments_for(p.r2_mm, p.chord_tol_mm)},
+        "folded_theta_deg": math.degrees(fold.theta_rad),
+        "folded_height_mm": fold.height_over_L * p.length_mm,
+        "folded_height_over_L": fold.height_over_L,
+        "plan_area_mm2": {"base": reg.base.area, "walls": reg.walls.area, "nylon": reg.nylon.area,
+                          "overhang": reg.overhang.area, "cover": reg.cover.area},
+        "volume_mm3": volumes,
+        "mass_g": {k: volumes[k] * density[k] / 1000 for k in volumes},
+        "triangles": {k: int(len(s.triangles)) for k, s in solids.items()},
     }
-    b = Build(p, name, pat, reg, solids, {}, tuple(findings), report)
-    if not b.ok:  # nothing but the report will be written
-        return replace(b, files=stl)
-    files = {f"{name}.3mf": threemf_bytes(b, flavor), **stl}
-    lap("3mf")
-    files[f"{name}-pattern.svg"] = svg_bytes(b)
-    files[f"{name}.fold"] = fold_bytes(b)
-    lap("pattern")
-    report["outputs"] = {"3mf_flavor": flavor, "files": sorted([*files, "report.json"])}
-    return replace(b, files=files)
 
 
 def _params_dict(p: Params) -> dict:

@@ -35,8 +35,6 @@ class Regions:
         cover: TPU cover, ``z in [t3+t1, t3+t1+t2]``.
         top: walls and cover together, the TPU at ``[t3+t1, t3+t1+t2]``.
         holes: the relief-hole polygons, interior holes then edge notches.
-        facets: each facet's nylon footprint at ``[t3, t3+t1]``.
-        strip: the base's main strip, one circumference wide.
         outline: the base before the relief holes are cut.
         walls_full: the walls before the relief holes are cut.
         module: one module's regions (a one-module sheet), of which the
@@ -51,8 +49,6 @@ class Regions:
     cover: shapely.Geometry
     top: shapely.Geometry
     holes: tuple[Polygon, ...]
-    facets: tuple[Polygon, ...]
-    strip: Polygon
     outline: shapely.Geometry
     walls_full: shapely.Geometry
     module: dict
@@ -231,8 +227,7 @@ def plan(p: Params, pat: Pattern) -> Regions:
     base = tile["base"] if p.modules == 1 else _base(outline, holes, len(pat.holes))
     return Regions(
         base=base, walls=stacked["walls"], nylon=stacked["nylon"], overhang=stacked["overhang"],
-        cover=stacked["cover"], top=stacked["top"], holes=holes, facets=tuple(shapely.get_parts(stacked["nylon"])),
-        strip=box(0.0, 0.0, pat.circumference, pat.height), outline=outline, walls_full=stacked["walls_full"],
+        cover=stacked["cover"], top=stacked["top"], holes=holes, outline=outline, walls_full=stacked["walls_full"],
         module=tile, module_step=round(dy * _SCALE),
     )
 
