@@ -72,6 +72,16 @@ def test_profile_typo_is_an_error(tmp_path):
     assert result.exit_code == 2 and "beta_dge" in result.stderr and "unknown" in result.stderr
 
 
+def test_partial_profile_inherits_the_default_design(tmp_path):
+    prof = tmp_path / "mine.toml"
+    prof.write_text("[design]\nbeta_deg = 40.0\nmodules = 1\n[printer]\nnozzle_mm = 0.6\n")
+    result, out = run(tmp_path, "--profile", str(prof), "--name", "mine")
+    assert result.exit_code == 0, result.output
+    report = json.loads((out / "mine" / "report.json").read_text())
+    assert report["params"]["beta_deg"] == 40.0 and report["params"]["d1_mm"] == 1.0
+    assert report["params"]["printer"]["nozzle_mm"] == 0.6 and report["params"]["printer"]["bed_x_mm"] == 330.0
+
+
 def test_validation_failure_exits_1_and_writes_only_report(tmp_path):
     # 0.65 mm of nylon is not a whole number of 0.1 mm layers.
     result, out = run(tmp_path, "--set", "t1=0.65", "--name", "odd")

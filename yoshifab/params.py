@@ -204,24 +204,37 @@ def load_toml(path: Path) -> dict[str, Any]:
         raise ParamError("profile", f"{path} is not valid TOML ({exc})", "fix the TOML syntax") from None
 
 
-def load_profile(name: str | Path = "table2") -> dict[str, Any]:
+DEFAULT_PROFILE = "table2"
+
+
+def load_profile(name: str | Path = DEFAULT_PROFILE) -> dict[str, Any]:
     """Read a design profile and the printer profile it names into one mapping.
+
+    A profile need not list everything: what it leaves out comes from the
+    default design (``profiles/table2.toml``) and its printer, so a file with
+    ``[design] beta_deg = 40`` is a complete design. What it does list is
+    checked key by key.
 
     Returns ``{"design": {...}, "printer": {...}, "materials": {...}}``.
     """
-    data = load_toml(resolve_profile(name))
+    path = resolve_profile(name)
+    data = load_toml(path)
     unknown = sorted(set(data) - {"design", "printer", "materials"})
     if unknown:
         raise ParamError(unknown[0], "unknown profile table", "use [design], printer = NAME, [printer], [materials.*]")
-    merged: dict[str, Any] = {"design": dict(data.get("design", {}))}
+    default = resolve_profile(DEFAULT_PROFILE)
+    merged = load_profile(DEFAULT_PROFILE) if path.resolve() != default.resolve() else {
+        "design": {}, "printer": {}, "materials": {}}
+    merged["design"].update({ALIASES.get(k, k): v for k, v in data.get("design", {}).items()})
     printer = data.get("printer")
     if isinstance(printer, str):
         pdata = load_toml(resolve_profile(printer))
         merged["printer"] = dict(pdata.get("printer", {}))
         merged["materials"] = {k: dict(v) for k, v in pdata.get("materials", {}).items()}
-    else:
-        merged["printer"] = dict(printer or {})
-        merged["materials"] = {k: dict(v) for k, v in data.get("materials", {}).items()}
+    elif isinstance(printer, dict):
+        merged["printer"].update(printer)
+    for k, v in data.get("materials", {}).items():
+        merged["materials"].setdefault(k, {}).update(v)
     return merged
 
 

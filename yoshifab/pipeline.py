@@ -116,9 +116,10 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
     """
     clock = _Clock()
     pat = layout(p)
-    check_design(p, layout(replace(p, modules=1)))  # every module is the same
+    module = layout(replace(p, modules=1))  # every module is the same: checked and modelled once
+    check_design(p, module)
     clock.lap("layout")
-    reg = plan(p, pat)
+    reg = plan(p, pat, module)
     clock.lap("regions")
     solids = {k: stacked_solid(k, v, reg.module_step, p.modules, method) for k, v in reg.module_layers(p).items()}
     clock.lap("solids")

@@ -207,17 +207,15 @@ def _stack(tile: shapely.Geometry, pitch: float, count: int) -> shapely.Geometry
     return shapely.multipolygons(copies)
 
 
-def plan(p: Params, pat: Pattern) -> Regions:
+def plan(p: Params, pat: Pattern, module: Pattern) -> Regions:
     """Every layer's region of the sheet (pure).
 
-    Modules are identical, so one module (a one-module sheet, whose edge
-    half-grooves and half-holes are the interfaces) is computed exactly and
-    stacked; only the base, continuous across modules, is assembled whole.
+    Modules are identical, so one module (``module``: the layout of a
+    one-module sheet, whose edge half-grooves and half-holes are the
+    interfaces) is computed exactly and stacked; only the base, continuous
+    across modules, is assembled whole.
     """
-    from .pattern import layout  # one module's layout, in the same frame
-
-    one = replace(p, modules=1)
-    tile = _tile(one, layout(one))
+    tile = _tile(replace(p, modules=1), module)
     dy = 2 * pat.pitch
     stacked = {k: _stack(tile[k], dy, p.modules) for k in ("walls_full", "walls", "nylon", "overhang", "cover", "top")}
     holes = tuple(circle(x, y, d, p.chord_tol_mm) for x, y, d in np.vstack([pat.holes, pat.edge_holes]))

@@ -25,7 +25,7 @@ from __future__ import annotations
 import io
 import json
 import zipfile
-from xml.sax.saxutils import quoteattr
+from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
@@ -171,6 +171,4 @@ def threemf_bytes(build, flavor: str = "prusa") -> bytes:
 
 
 def _esc(value) -> str:
-    from xml.sax.saxutils import escape
-
     return escape(str(value))
