@@ -107,6 +107,127 @@ def _summary(result, paths) -> None:
         console.print(f"wrote {p}")
 
 
+
+
+def _kinematic_params(beta: Optional[str], n: Optional[str], length: Optional[str]):
+    """beta, n, L validated by the strict parameter model (a beta below the
+    Golden Ratio is allowed here: the folded state still exists)."""
+    from .params import load_profile, make_params
+
+    over = {"allow_non_metastable": True}
+    for key, value in (("beta_deg", beta), ("n", n), ("length_mm", length)):
+        if value is not None:
+            over[key] = value
+    p = make_params(load_profile(), over)
+    return p.beta_deg, p.n, p.length_mm
+
+
+@app.command()
+def kinematics(
+    beta: Annotated[Optional[str], typer.Option(help="sector angle beta, degrees, or 'golden'")] = None,
+    n: Annotated[Optional[str], typer.Option("--n", help="rhombi around the circumference")] = None,
+    length: Annotated[Optional[str], typer.Option(help="valley crease length L, mm")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    workspace: Annotated[Optional[str], typer.Option(help="also write the 1-3 module workspace picture (PNG)")] = None,
+) -> None:
+    """The kinematic model of a design: folded state, pop-out solutions, Table 1."""
+    import json
+    import math
+
+    from .errors import ParamError
+
+    try:
+        beta_deg, n_, L = _kinematic_params(beta, n, length)
+    except ParamError as exc:
+        _fail_input(exc)
+    from .kinematics import folded_state, one_popout, table1, two_popout
+
+    fold = folded_state(n_, beta_deg)
+    doc = {"beta_deg": beta_deg, "n": n_, "length_mm": L,
+           "folded": {"theta_deg": math.degrees(fold.theta_rad), "height_over_L": fold.height_over_L,
+                      "height_mm": fold.height_over_L * L},
+           "one_popout": None, "two_popout": None, "states": None, "note": ""}
+    if n_ != 3:
+        doc["note"] = "the pop-out model (paper section 2.1) is for n = 3; only the folded state is given"
+    else:
+        try:
+            for key, sol in (("one_popout", one_popout(beta_deg)), ("two_popout", two_popout(beta_deg))):
+                doc[key] = {**{f"{k}_rad" if k != "d_over_L" else k: v for k, v in sol.values.items()},
+                            "success": sol.success, "residual": sol.residual, "iterations": sol.iterations}
+            doc["states"] = {s: {"psi_rad": r.psi, "gamma_rad": r.gamma, "d_over_L": r.d_over_L}
+                             for s, r in table1(beta_deg).items()}
+        except ValueError as exc:
+            doc["note"] = str(exc)
+    if workspace:
+        from .export.write import write_atomic
+        from .kinematics.space import workspace_png
+
+        if doc["states"] is None:
+            _fail_input(f"workspace: needs the pop-out states; fix: use n = 3 and beta >= 31.7175 ({doc['note']})")
+        write_atomic(Path(workspace), workspace_png(beta_deg))
+    if as_json:
+        typer.echo(json.dumps(doc, indent=1))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    console.print(f"beta = {beta_deg:.4f} deg, n = {n_}, L = {L:g} mm")
+    console.print(f"folded (0 pop-out): theta = {doc['folded']['theta_deg']:.4f} deg, "
+                  f"h = {fold.height_over_L:.4f} L = {doc['folded']['height_mm']:.3f} mm")
+    if doc["states"] is None:
+        console.print(doc["note"])
+        return
+    for key, label in (("one_popout", "1 pop-out"), ("two_popout", "2 pop-out")):
+        sol = doc[key]
+        angles = ", ".join(f"{k[:-4]} = {math.degrees(v):.4f} deg" for k, v in sol.items() if k.endswith("_rad"))
+        console.print(f"{label}: {angles}, d = {sol['d_over_L']:.4f} L ({sol['iterations']} bisection steps)")
+    table = Table(title="Table 1", show_header=True)
+    for col in ("state", "psi, rad", "gamma, rad", "gamma, deg", "d / L", "d, mm"):
+        table.add_column(col, justify="right")
+    for s, r in doc["states"].items():
+        table.add_row(s, f"{r['psi_rad']:.6f}", f"{r['gamma_rad']:.6f}", f"{math.degrees(r['gamma_rad']):.3f}",
+                      f"{r['d_over_L']:.6f}", f"{r['d_over_L'] * L:.3f}")
+    console.print(table)
+
+
+@app.command()
+def shape(
+    states: Annotated[str, typer.Option(help="one state per module, first at the base, e.g. 111,100,011")],
+    beta: Annotated[Optional[str], typer.Option(help="sector angle beta, degrees, or 'golden'")] = None,
+    length: Annotated[Optional[str], typer.Option(help="valley crease length L, mm")] = None,
+    out: Annotated[str, typer.Option(help="output folder")] = "out",
+    as_json: Annotated[bool, typer.Option("--json", help="print the JSON to stdout, write nothing")] = False,
+) -> None:
+    """The folded boom for a state sequence: nodes.json, shape.png, shape.stl, shape.glb."""
+    import json
+
+    from .errors import ParamError
+
+    try:
+        beta_deg, n_, L = _kinematic_params(beta, None, length)
+    except ParamError as exc:
+        _fail_input(exc)
+    from .kinematics.shape import shape_document, shape_files
+    from .kinematics.table1 import check_states
+    from .params import GOLDEN_BETA_DEG
+
+    try:
+        seq = check_states([s for s in states.split(",")])
+        if beta_deg < GOLDEN_BETA_DEG:
+            raise ValueError(f"beta_deg = {beta_deg:g}: the pop-out states need beta >= 31.7175 (Golden Ratio)")
+    except ValueError as exc:
+        _fail_input(f"states: {exc}; fix: give --states as comma-separated 3-bit states, e.g. 111,100,011")
+    if as_json:
+        typer.echo(json.dumps(shape_document(beta_deg, seq, L)))
+        return
+    from .export.write import write_files
+
+    folder = Path(out) / f"shape-{'-'.join(seq)}"
+    for p in write_files(folder, shape_files(beta_deg, seq, L)):
+        typer.echo(f"wrote {p}")
+
+
 def main() -> None:  # pragma: no cover - console entry point
     app()
 

@@ -25,6 +25,7 @@ from .export.svg import svg_bytes
 from .export.threemf import threemf_bytes
 from .export.write import write_files
 from .kinematics import folded_state
+from .kinematics.clearance import clearance
 from .params import GOLDEN_BETA_DEG, Params
 from .pattern import Pattern, layout
 from .regions import Regions, plan, segments_for
@@ -181,7 +182,30 @@ def _validate(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], s
     elif p.beta_deg < GOLDEN_BETA_DEG:
         findings.append(Finding("design.metastable", "beta_deg", p.beta_deg, GOLDEN_BETA_DEG, Severity.WARN,
                                 "below the Golden Ratio bound: built on request, not meta-stable"))
+    findings += _fold_clearance(p)
     return findings, volumes
+
+
+def _fold_clearance(p: Params) -> list[Finding]:
+    """Which states the channels let the sheet fold into (rigid thick panels)."""
+    if p.n != 3 or p.beta_deg < GOLDEN_BETA_DEG:
+        return [Finding("printability.fold_clearance", "all states", 0.0, 0.0, Severity.INFO,
+                        "fold clearance needs the pop-out model: n = 3 and beta at or above the Golden Ratio")]
+    out = []
+    for c in clearance(p.beta_deg, p.d1_mm, p.d2_mm, p.t1_mm + p.t2_mm):
+        if not c.unreachable:
+            out.append(Finding("printability.fold_clearance", c.orientation, 0.0, 0.0, Severity.PASS,
+                               "every state's folds fit their channels"))
+            continue
+        s = c.unreachable[0]
+        need = max(c.worst_deg[s], key=lambda k: c.worst_deg[s][k] - c.limit_deg[k])
+        out.append(Finding(
+            "printability.fold_clearance", c.orientation, c.worst_deg[s][need], c.limit_deg[need], Severity.WARN,
+            f"states {', '.join(c.unreachable)} fold further than the channels allow with rigid panels "
+            f"{p.t1_mm + p.t2_mm:g} mm tall: e.g. {s} closes a {need} crease to {c.worst_deg[s][need]:.1f} deg, "
+            f"its {'d1' if need == 'inclined' else 'd2'} channel allows {c.limit_deg[need]:.1f} deg "
+            "(soft TPU walls give some of this; wider channels or thinner panels give more)"))
+    return out
 
 
 def _sheet_box(solids: dict[str, Solid]) -> tuple[np.ndarray, np.ndarray]:
@@ -213,7 +237,16 @@ def _derived(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], vo
         "volume_mm3": volumes,
         "mass_g": {k: volumes[k] * density[k] / 1000 for k in volumes},
         "triangles": {k: int(len(s.triangles)) for k, s in solids.items()},
+        "fold_clearance": _clearance_table(p),
     }
+
+
+def _clearance_table(p: Params) -> dict | None:
+    if p.n != 3 or p.beta_deg < GOLDEN_BETA_DEG:
+        return None
+    return {c.orientation: {"limit_deg": c.limit_deg, "closing_fold_deg": c.worst_deg,
+                            "unreachable": list(c.unreachable)}
+            for c in clearance(p.beta_deg, p.d1_mm, p.d2_mm, p.t1_mm + p.t2_mm)}
 
 
 def _params_dict(p: Params) -> dict:

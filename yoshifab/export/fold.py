@@ -16,6 +16,7 @@ import json
 
 import numpy as np
 
+from ..kinematics.dihedral import edge_faces, fold_angles
 from ..kinematics.folded import folded_positions
 
 
@@ -53,36 +54,12 @@ def crease_pattern(n: int, modules: int, length_mm: float, w: float):
     return np.array(coords, float), np.array(faces, np.int64)
 
 
-def _fold_angles(p3: np.ndarray, faces: np.ndarray, adj: list) -> np.ndarray:
-    """Signed fold angle per edge, degrees: valley (toward the front) positive.
-
-    ``adj`` lists, per edge, its faces as (face, a, b) with the face
-    traversing a -> b (so lying on its left). Boundary edges get 0.
-    """
-    tri = p3[faces]
-    nrm = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
-    inner = np.array([len(a) == 2 for a in adj])
-    f1, a, b = np.array([a[0] for a, i in zip(adj, inner) if i]).T.reshape(3, -1)
-    f2 = np.array([a[1][0] for a, i in zip(adj, inner) if i])
-    n1, n2 = nrm[f1], nrm[f2]
-    c = np.cross(n1, n2)
-    ang = np.degrees(np.arctan2(np.linalg.norm(c, axis=1), np.sum(n1 * n2, 1)))
-    valley = np.sum(c * (p3[b] - p3[a]), 1) < 0
-    out = np.zeros(len(adj))
-    out[inner] = np.where(valley, ang, -ang)
-    return out
-
-
 def fold_bytes(build) -> bytes:
     p, pat = build.params, build.pattern
     coords, faces = crease_pattern(p.n, p.modules, p.length_mm, pat.w)
-    edge_faces: dict[tuple[int, int], list] = {}
-    for f, tri in enumerate(faces.tolist()):
-        for a, b in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])):
-            edge_faces.setdefault((min(a, b), max(a, b)), []).append((f, a, b))
-    edges = np.array(sorted(edge_faces), np.int64)
-    adj = [edge_faces[tuple(e)] for e in edges.tolist()]
+    by_edge = edge_faces(faces)
+    edges = np.array(sorted(by_edge), np.int64)
+    adj = [by_edge[tuple(e)] for e in edges.tolist()]
     xy = coords[:, :2]
     line = coords[:, 2].astype(int)
     top = 2 * p.modules
@@ -95,7 +72,7 @@ def fold_bytes(build) -> bytes:
         else:
             assignment.append("M")
     p3 = folded_positions(p.n, p.beta_deg, p.length_mm, xy[:, 0], line)
-    angles = _fold_angles(p3, faces, adj)
+    angles = fold_angles(p3, faces, adj)
     doc = {
         "file_spec": 1.1,
         "file_creator": f"yoshifab {build.report['yoshifab']}",

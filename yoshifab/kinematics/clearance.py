@@ -1,0 +1,117 @@
+"""Fold clearance: can the printed channels close as far as each state folds them?
+
+Every printed crease is a channel of width d (d1 across an inclined crease,
+d2 across a horizontal one) between panels that stand t = t1 + t2 above the
+hinge (the base top). A fold of angle rho that closes on the panel side
+needs 2 t tan(rho / 2) <= d, so the channel allows rho_max = 2 atan(d / 2t).
+Which side closes depends on the sheet's orientation in the tube: with the
+nylon outside, valley folds (seen from outside) close on the panels; with
+it inside, mountain folds do.
+
+Fold angles are measured on the module vertices of every state
+(``module.py``): the printed facets are the pattern's triangles, and where
+a popped rhombus bends along its other diagonal the angle across the printed
+crease is taken between its two triangles' planes. Interface creases join
+two modules; a state's own are those of a stack of modules all in it (mixed
+neighbours are a property of a boom, measured by ``interface_folds``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from .dihedral import edge_faces, fold_angles
+from .module import module_nodes
+from .table1 import STATES, state_transform
+
+# The printed facets of a module over its vertices [B0 B1 B2 M0 M1 M2 T0 T1 T2],
+# counter-clockwise seen from outside the tube.
+_PRINTED = ([(k, (k + 1) % 3, 3 + k) for k in range(3)]                       # row 0, base below
+            + [(j, 3 + j, 3 + (j - 1) % 3) for j in range(3)]                 # rhombus j, lower
+            + [(6 + j, 3 + (j - 1) % 3, 3 + j) for j in range(3)]             # rhombus j, upper
+            + [(6 + (k + 1) % 3, 6 + k, 3 + k) for k in range(3)])            # row 1, base above
+
+
+def _kind(a: int, b: int) -> str:
+    ring = lambda v: 0 if v < 3 else 1 if v < 6 else 2  # noqa: E731
+    return "horizontal" if ring(a) == ring(b) else "inclined"
+
+
+@lru_cache(maxsize=64)
+def module_folds(beta_deg: float) -> dict[str, dict[str, np.ndarray]]:
+    """Per state, signed fold angles (degrees, valley positive from outside) of
+    the creases inside a module, by kind (horizontal / inclined)."""
+    faces = np.array(_PRINTED)
+    by_edge = edge_faces(faces)
+    edges = sorted(by_edge)
+    adj = [by_edge[e] for e in edges]
+    inner = [i for i, a in enumerate(adj) if len(a) == 2]
+    out = {}
+    for s in STATES:
+        ang = fold_angles(module_nodes(beta_deg, s), faces, adj)
+        out[s] = {k: np.array([ang[i] for i in inner if _kind(*edges[i]) == k]) for k in ("horizontal", "inclined")}
+    return out
+
+
+@lru_cache(maxsize=64)
+def interface_folds(beta_deg: float) -> dict[tuple[str, str], np.ndarray]:
+    """Signed fold angles of the three interface creases between a lower and an upper module."""
+    out = {}
+    faces = np.array([tri for tri in _PRINTED[9:]] + [tuple(v + 9 for v in tri) for tri in _PRINTED[:3]])
+    for lo in STATES:
+        t = state_transform(beta_deg, lo)
+        lower = module_nodes(beta_deg, lo)
+        for up in STATES:
+            upper = module_nodes(beta_deg, up) @ t[:3, :3].T + t[:3, 3]
+            pts = np.vstack([lower, upper])
+            # The upper module's base is the lower module's top: merge those vertices.
+            faces_m = np.where(faces >= 9, faces - 9 + 6, faces)
+            faces_m = np.where((faces >= 9) & (faces - 9 >= 3), faces, faces_m)
+            by_edge = edge_faces(faces_m)
+            edges = sorted(by_edge)
+            adj = [by_edge[e] for e in edges]
+            ang = fold_angles(pts, faces_m, adj)
+            shared = [i for i, e in enumerate(edges) if len(adj[i]) == 2 and 6 <= e[0] < 9 and 6 <= e[1] < 9]
+            out[(lo, up)] = np.array([ang[i] for i in shared])
+    return out
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """What one orientation of the sheet allows.
+
+    Attributes:
+        orientation: "nylon outside" or "nylon inside".
+        limit_deg: the largest closing fold each channel allows, by kind.
+        worst_deg: per state, the largest closing fold it needs, by kind.
+        unreachable: states some crease of which needs more than its channel allows.
+    """
+
+    orientation: str
+    limit_deg: dict[str, float]
+    worst_deg: dict[str, dict[str, float]]
+    unreachable: tuple[str, ...]
+
+
+def clearance(beta_deg: float, d1_mm: float, d2_mm: float, panel_mm: float) -> list[Clearance]:
+    """Both orientations' limits and which states they cannot reach."""
+    limit = {"inclined": math.degrees(2 * math.atan(d1_mm / (2 * panel_mm))),
+             "horizontal": math.degrees(2 * math.atan(d2_mm / (2 * panel_mm)))}
+    folds = module_folds(beta_deg)
+    inter = interface_folds(beta_deg)
+    out = []
+    for orientation, sign in (("nylon outside", 1.0), ("nylon inside", -1.0)):
+        worst, bad = {}, []
+        for s in STATES:
+            closing = {k: float(np.max(np.maximum(sign * folds[s][k], 0), initial=0)) for k in folds[s]}
+            # Its interface creases, in a stack of modules all in this state.
+            closing["horizontal"] = max(closing["horizontal"], float(np.max(np.maximum(sign * inter[(s, s)], 0))))
+            worst[s] = closing
+            if any(closing[k] > limit[k] + 1e-9 for k in limit):
+                bad.append(s)
+        out.append(Clearance(orientation, limit, worst, tuple(bad)))
+    return out

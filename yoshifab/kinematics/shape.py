@@ -1,0 +1,89 @@
+"""A folded boom for a state sequence: its vertices, a picture, a light mesh.
+
+Only what the scene needs: zero-thickness facets (12 per module), shared
+vertices between modules, shading from the facet normals.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+
+import numpy as np
+
+from .module import boom, facets
+from .table1 import base_triangle, check_states
+
+
+def boom_mesh(beta_deg: float, states, length_mm: float):
+    """Vertices (V, 3) and triangles (T, 3) of the boom's facets, modules joined."""
+    states = check_states(states)
+    nodes, _ = boom(beta_deg, states, length_mm)
+    verts = [nodes[0, :3]]
+    tris = []
+    for i, s in enumerate(states):
+        first = 3 + 6 * i  # this module's base is the previous module's top
+        idx = np.concatenate([np.arange(first - 3, first), np.arange(first, first + 6)])
+        verts.append(nodes[i, 3:])
+        tris += [tuple(idx[list(t)]) for t in facets(s)]
+    return np.vstack(verts), np.array(tris, np.int64)
+
+
+def shape_document(beta_deg: float, states, length_mm: float) -> dict:
+    """The JSON the ``shape`` command prints: base triangle, each module's top and transform."""
+    states = check_states(states)
+    nodes, frames = boom(beta_deg, states, length_mm)
+    return {
+        "beta_deg": beta_deg,
+        "length_mm": length_mm,
+        "base": base_triangle(length_mm).tolist(),
+        "modules": [{"state": s, "top": nodes[i, 6:].tolist(), "transform": frames[i + 1].tolist(),
+                     "vertices": nodes[i].tolist()} for i, s in enumerate(states)],
+    }
+
+
+def shape_png(beta_deg: float, states, length_mm: float, dpi: int = 110) -> bytes:
+    """Shaded facets of the folded boom (as the paper's Fig. 4d), PNG bytes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    v, t = boom_mesh(beta_deg, states, length_mm)
+    tri = v[t]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    n /= np.linalg.norm(n, axis=1, keepdims=True) + 1e-30
+    light = np.array([0.3, -0.6, 0.75]) / np.linalg.norm([0.3, -0.6, 0.75])
+    k = 0.35 + 0.65 * np.abs(n @ light)
+    colour = np.clip(np.array([0.95, 0.78, 0.35])[None] * k[:, None], 0, 1)
+    fig = plt.figure(figsize=(5, 7), dpi=dpi)
+    ax = fig.add_subplot(projection="3d")
+    ax.add_collection3d(Poly3DCollection(tri, facecolors=colour, edgecolors=(0.2, 0.2, 0.2, 0.6), linewidths=0.3))
+    lo, hi = v.min(0), v.max(0)
+    mid, span = (lo + hi) / 2, (hi - lo).max()
+    ax.set_xlim(mid[0] - span / 2, mid[0] + span / 2)
+    ax.set_ylim(mid[1] - span / 2, mid[1] + span / 2)
+    ax.set_zlim(mid[2] - span / 2, mid[2] + span / 2)
+    ax.set_box_aspect((1, 1, 1))
+    ax.view_init(elev=12, azim=-60)
+    ax.set_axis_off()
+    ax.set_title(" ".join(check_states(states)), fontsize=10)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def shape_files(beta_deg: float, states, length_mm: float) -> dict[str, bytes]:
+    """nodes.json, shape.png, shape.stl and shape.glb of a folded boom."""
+    import trimesh
+
+    v, t = boom_mesh(beta_deg, states, length_mm)
+    mesh = trimesh.Trimesh(v, t, process=False)
+    return {
+        "nodes.json": (json.dumps(shape_document(beta_deg, states, length_mm), indent=1) + "\n").encode(),
+        "shape.png": shape_png(beta_deg, states, length_mm),
+        "shape.stl": trimesh.exchange.stl.export_stl(mesh),
+        "shape.glb": trimesh.exchange.gltf.export_glb(trimesh.Scene(mesh)),
+    }
