@@ -57,27 +57,20 @@ def module_folds(beta_deg: float) -> dict[str, dict[str, np.ndarray]]:
     return out
 
 
-@lru_cache(maxsize=64)
-def interface_folds(beta_deg: float) -> dict[tuple[str, str], np.ndarray]:
+# Two modules joined: the lower's row-1 facets and the upper's row-0 facets,
+# the upper's base vertices being the lower's top ones (indices 6-8).
+_JOINED = np.array(_PRINTED[9:] + [tuple(v + 6 if v < 3 else v + 9 for v in tri) for tri in _PRINTED[:3]])
+_JOINED_EDGES = edge_faces(_JOINED)
+_JOINED_KEYS = sorted(_JOINED_EDGES)
+_JOINED_ADJ = [_JOINED_EDGES[e] for e in _JOINED_KEYS]
+_SHARED = [i for i, e in enumerate(_JOINED_KEYS) if len(_JOINED_ADJ[i]) == 2 and 6 <= e[0] < 9 and 6 <= e[1] < 9]
+
+
+def interface_folds(beta_deg: float, lower: str, upper: str) -> np.ndarray:
     """Signed fold angles of the three interface creases between a lower and an upper module."""
-    out = {}
-    faces = np.array([tri for tri in _PRINTED[9:]] + [tuple(v + 9 for v in tri) for tri in _PRINTED[:3]])
-    for lo in STATES:
-        t = state_transform(beta_deg, lo)
-        lower = module_nodes(beta_deg, lo)
-        for up in STATES:
-            upper = module_nodes(beta_deg, up) @ t[:3, :3].T + t[:3, 3]
-            pts = np.vstack([lower, upper])
-            # The upper module's base is the lower module's top: merge those vertices.
-            faces_m = np.where(faces >= 9, faces - 9 + 6, faces)
-            faces_m = np.where((faces >= 9) & (faces - 9 >= 3), faces, faces_m)
-            by_edge = edge_faces(faces_m)
-            edges = sorted(by_edge)
-            adj = [by_edge[e] for e in edges]
-            ang = fold_angles(pts, faces_m, adj)
-            shared = [i for i, e in enumerate(edges) if len(adj[i]) == 2 and 6 <= e[0] < 9 and 6 <= e[1] < 9]
-            out[(lo, up)] = np.array([ang[i] for i in shared])
-    return out
+    t = state_transform(beta_deg, lower)
+    pts = np.vstack([module_nodes(beta_deg, lower), module_nodes(beta_deg, upper) @ t[:3, :3].T + t[:3, 3]])
+    return fold_angles(pts, _JOINED, _JOINED_ADJ)[_SHARED]
 
 
 @dataclass(frozen=True)
@@ -102,14 +95,14 @@ def clearance(beta_deg: float, d1_mm: float, d2_mm: float, panel_mm: float) -> l
     limit = {"inclined": math.degrees(2 * math.atan(d1_mm / (2 * panel_mm))),
              "horizontal": math.degrees(2 * math.atan(d2_mm / (2 * panel_mm)))}
     folds = module_folds(beta_deg)
-    inter = interface_folds(beta_deg)
+    inter = {s: interface_folds(beta_deg, s, s) for s in STATES}
     out = []
     for orientation, sign in (("nylon outside", 1.0), ("nylon inside", -1.0)):
         worst, bad = {}, []
         for s in STATES:
             closing = {k: float(np.max(np.maximum(sign * folds[s][k], 0), initial=0)) for k in folds[s]}
             # Its interface creases, in a stack of modules all in this state.
-            closing["horizontal"] = max(closing["horizontal"], float(np.max(np.maximum(sign * inter[(s, s)], 0))))
+            closing["horizontal"] = max(closing["horizontal"], float(np.max(np.maximum(sign * inter[s], 0))))
             worst[s] = closing
             if any(closing[k] > limit[k] + 1e-9 for k in limit):
                 bad.append(s)
