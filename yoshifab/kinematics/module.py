@@ -81,10 +81,9 @@ def _unit_nodes(beta_deg: float, state: str) -> np.ndarray:
             m = np.column_stack([scale * r0 * np.cos(ang), scale * r0 * np.sin(ang), np.full(3, zf * tr[2, 3])])
             for _ in range(60):
                 r, jac = _residual(m, base, top, leg, w, state)
-                step = np.linalg.lstsq(jac, -r, rcond=None)[0].reshape(3, 3)
-                m = m + step
-                if np.abs(step).max() < 1e-15:
+                if np.abs(r).max() < 1e-14:
                     break
+                m = m + np.linalg.lstsq(jac, -r, rcond=None)[0].reshape(3, 3)
             res = float(np.abs(_residual(m, base, top, leg, w, state)[0]).max())
             if res < best[0]:
                 best = (res, m)
