@@ -161,6 +161,22 @@ def mesh_status(vertices: np.ndarray, triangles: np.ndarray) -> tuple[str, float
     return status, float(body.volume()) if status == "NoError" else 0.0
 
 
+def mesh_section(vertices: np.ndarray, triangles: np.ndarray, z: float) -> shapely.Geometry:
+    """The plan section of a closed mesh at height ``z`` (manifold3d's slice), as shapely."""
+    body = m3d.Manifold(m3d.Mesh64(vert_properties=np.ascontiguousarray(vertices, np.float64),
+                                   tri_verts=np.ascontiguousarray(triangles, np.uint64)))
+    outer, inner = [], []
+    for c in body.slice(z).to_polygons():
+        c = np.asarray(c)
+        if len(c) < 3:
+            continue
+        poly = shapely.Polygon(c)
+        (outer if shapely.is_ccw(poly.exterior) else inner).append(shapely.make_valid(poly))
+    if not outer:
+        return shapely.Polygon()
+    return shapely.union_all(outer).difference(shapely.union_all(inner)) if inner else shapely.union_all(outer)
+
+
 def overlap_volume(a: Solid, b: Solid, levels) -> float:
     """Volume the two solids share, mm^3, measured on their meshes.
 

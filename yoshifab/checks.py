@@ -65,8 +65,19 @@ def is_closed_mesh(body: str, vertices: np.ndarray, triangles: np.ndarray, statu
     degenerate = int(np.count_nonzero(bad))
     where_bad = f" first at {np.round(tri[bad][0].mean(0), 3).tolist()}" if degenerate else ""
     closed = status == "NoError"
+    where = body
+    if not closed:  # say where: the first edge not matched by exactly one opposite edge
+        e = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+        key = np.sort(e, axis=1)
+        _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+        fwd = np.zeros(len(cnt), int)
+        np.add.at(fwd, inv.reshape(-1), (e[:, 0] < e[:, 1]).astype(int))
+        bad = np.flatnonzero((cnt != 2) | (fwd != 1))
+        if len(bad):
+            first = np.flatnonzero(inv.reshape(-1) == bad[0])[0]
+            where = f"{body} at {np.round(vertices[e[first]].mean(0), 3).tolist()}"
     return [
-        _f("manifold.closed", body, 0 if closed else 1, 0, closed,
+        _f("manifold.closed", where, 0 if closed else 1, 0, closed,
            "closed, consistently oriented 2-manifold" if closed else f"not a closed oriented 2-manifold ({status})"),
         _f("manifold.volume", body, volume, 0, volume > 0, f"enclosed volume {volume:.6g} mm^3"),
         _f("manifold.degenerate", body, degenerate, 0, degenerate == 0,
@@ -139,8 +150,13 @@ def thin_features(layer: str, region: shapely.Geometry, width: float) -> list[Fi
 
 def bed_fit(p: Params, size_xy) -> list[Finding]:
     """The sheet against the bed, either way round; otherwise how to split it."""
+    return bed_fit_printer(p.printer, size_xy)
+
+
+def bed_fit_printer(printer, size_xy) -> list[Finding]:
+    """The same, for a printer alone (``yoshifab check`` has no design)."""
     sx, sy = size_xy
-    bx, by = p.printer.bed_x_mm, p.printer.bed_y_mm
+    bx, by = printer.bed_x_mm, printer.bed_y_mm
     fits = (sx <= bx and sy <= by) or (sx <= by and sy <= bx)
     if fits:
         return [_f("printability.bed", "sheet", max(sx, sy), max(bx, by), True,

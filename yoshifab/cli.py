@@ -228,6 +228,73 @@ def shape(
         typer.echo(f"wrote {p}")
 
 
+@app.command()
+def check(
+    paths: Annotated[list[Path], typer.Argument(help="one .3mf, or one or more .stl files")],
+    up: Annotated[str, typer.Option(help="the files' thickness axis: x, y or z (the authors' 3MF has y)")] = "z",
+    profile: Annotated[str, typer.Option(help="profile whose printer the files are checked against")] = "table2",
+    as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+) -> None:
+    """Validate print files: bodies, layers, thin features, overlaps, bed fit. Exit 1 on failure."""
+    import json
+
+    from .errors import ParamError
+    from .params import load_profile, make_params
+
+    for p in paths:
+        if not p.is_file():
+            _fail_input(f"path: {p} is not a file; fix: give an existing .3mf or .stl")
+    if up not in ("x", "y", "z"):
+        _fail_input(f"up: {up!r} is not an axis; fix: give --up x, y or z")
+    try:
+        printer = make_params(load_profile(profile)).printer
+    except ParamError as exc:
+        _fail_input(exc)
+    from .filecheck import check_file
+    from .meshfile import load
+
+    try:
+        pf = load(paths, up=up)
+    except ValueError as exc:
+        _fail_input(f"path: {exc}")
+    report = check_file(pf, printer)
+    if as_json:
+        typer.echo(json.dumps(report, indent=1))
+    else:
+        _check_table(report)
+    if report["verdict"] == "fail":
+        raise typer.Exit(1)
+
+
+def _check_table(report: dict) -> None:
+    from collections import Counter
+
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    console.print(f"{report['file']}: {len(report['bodies'])} bodies, materials: "
+                  f"{', '.join(report['materials']) or 'none'}; verdict: {report['verdict']}")
+    layers = Table(title="layers", show_header=True)
+    for col in ("z, mm", "area mm^2", "unsupported mm^2", "overlap mm^2", "touching pairs", "holes (sides)"):
+        layers.add_column(col, justify="right")
+    for lay in report["layers"]:
+        layers.add_row(f"{lay['z0']:.3f}-{lay['z1']:.3f}", f"{lay['area_mm2']:.1f}", f"{lay['unsupported_mm2']:.1f}",
+                       f"{lay['overlap_mm2']:.3f}", str(lay["touching_pairs"]),
+                       f"{lay['holes']} ({lay['hole_segments']})" if lay["holes"] else "0")
+    console.print(layers)
+    table = Table(title="findings", show_header=True)
+    for col in ("check", "severity", "count", "first at", "message"):
+        table.add_column(col)
+    groups: dict = {}
+    for f in report["findings"]:
+        groups.setdefault((f["check"], f["severity"]), []).append(f)
+    order = {"fail": 0, "warn": 1, "info": 2, "pass": 3}
+    for (chk, sev), fs in sorted(groups.items(), key=lambda kv: (order[kv[0][1]], kv[0][0])):
+        table.add_row(chk, sev, str(len(fs)), fs[0]["where"], fs[0]["message"])
+    console.print(table)
+
+
 def main() -> None:  # pragma: no cover - console entry point
     app()
 

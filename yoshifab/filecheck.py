@@ -1,0 +1,123 @@
+"""``yoshifab check``: the build's validation, run on print files.
+
+Per body: closed and oriented (manifold3d's verdict), degenerate triangles,
+duplicated vertices, volume. Between bodies: shared volume. Per layer (the
+z-levels the files have): thickness against the printer's layer height;
+sections in plan view: features thinner than the nozzle, unsupported area,
+relief-hole polygons. And the sheet against the bed. Pure findings, one
+verdict.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from . import checks
+from .bodies import mesh_section, mesh_status
+from .checks import Finding, Severity
+from .meshfile import PrintFile
+from .params import Printer
+
+
+#: Heights closer than this are one level, mm: files exported part by part
+#: (the authors') put touching faces a few 1e-6 mm apart.
+LEVEL_TOL_MM = 1e-3
+
+#: Thinner than this, a "feature" of a section is numerical noise, mm.
+NOISE_MM = 1e-3
+
+
+def _levels(pf: PrintFile) -> np.ndarray:
+    """The distinct heights of all vertices, clustered within LEVEL_TOL_MM."""
+    z = np.sort(np.concatenate([b.vertices[:, 2] for b in pf.bodies]))
+    starts = np.r_[True, np.diff(z) > LEVEL_TOL_MM]
+    return z[starts]
+
+
+def _corners(ring) -> int:
+    """Vertices where a ring turns by more than a degree (its polygon's sides)."""
+    c = np.asarray(ring.coords)[:-1]
+    d0, d1 = c - np.roll(c, 1, 0), np.roll(c, -1, 0) - c
+    turn = np.abs(np.arctan2(d0[:, 0] * d1[:, 1] - d0[:, 1] * d1[:, 0], np.sum(d0 * d1, 1)))
+    return int(np.count_nonzero(turn > np.radians(1)))
+
+
+def check_file(pf: PrintFile, printer: Printer) -> dict:
+    """Every finding for a print file, and the measurements behind them."""
+    findings: list[Finding] = []
+    bodies = []
+    solids = []
+    for b in pf.bodies:
+        status, volume = mesh_status(b.vertices, b.triangles)
+        findings += checks.is_closed_mesh(b.name, b.vertices, b.triangles, status, volume)
+        if b.duplicate_vertices or b.unused_vertices:
+            findings.append(Finding("mesh.vertices", b.name, b.duplicate_vertices + b.unused_vertices, 0,
+                                    Severity.INFO, f"of {b.raw_vertices} stored vertices, {b.unused_vertices} are "
+                                    f"used by no triangle and {b.duplicate_vertices} repeat another's position"))
+        bodies.append({"name": b.name, "triangles": int(len(b.triangles)), "volume_mm3": volume, "status": status,
+                       "stored_vertices": b.raw_vertices, "unused_vertices": b.unused_vertices,
+                       "duplicate_vertices": b.duplicate_vertices})
+        solids.append((b, status == "NoError"))
+    if not pf.materials:
+        findings.append(Finding("file.materials", "3MF", 0, 0, Severity.INFO,
+                                "no base materials: a slicer cannot tell the materials apart"))
+    z = _levels(pf)
+    layers = []
+    union_below = None
+    for z0, z1 in zip(z, z[1:]):
+        mid = (z0 + z1) / 2
+        sections = [(b.name, mesh_section(b.vertices, b.triangles, mid)) for b, ok in solids if ok]
+        sections = [(n, s) for n, s in sections if not s.is_empty]
+        here = shapely.union_all([s for _, s in sections])
+        shared, contacts = _shared(sections)
+        unsupported = 0.0 if union_below is None else here.difference(union_below).area
+        holes = [_corners(r) for _, s in sections for p in shapely.get_parts(s) for r in p.interiors]
+        layers.append({"z0": float(z0), "z1": float(z1), "area_mm2": here.area, "unsupported_mm2": unsupported,
+                       "overlap_mm2": shared, "touching_pairs": contacts, "holes": len(holes),
+                       "hole_segments": int(np.median(holes)) if holes else 0})
+        findings += checks.no_overlap(shared * (z1 - z0)) if shared > 1e-6 else []
+        for name, s in sections:
+            for f in checks.thin_features(f"{name} z {mid:.2f}", s, printer.nozzle_mm):
+                if f.severity != Severity.PASS and f.value >= NOISE_MM:
+                    findings.append(f)
+        if unsupported > 1e-3:
+            findings.append(Finding("printability.unsupported", f"z {z0:.2f}-{z1:.2f}", unsupported, 0.0,
+                                    Severity.INFO, f"{unsupported:.1f} mm^2 of this layer has nothing below it"))
+        union_below = here
+    findings += _layer_heights(z, printer.layer_mm)
+    lo = np.min([b.vertices.min(0) for b in pf.bodies], axis=0)
+    hi = np.max([b.vertices.max(0) for b in pf.bodies], axis=0)
+    findings += checks.bed_fit_printer(printer, (hi[0] - lo[0], hi[1] - lo[1]))
+    return {"file": pf.path, "verdict": checks.verdict(findings).value, "bodies": bodies,
+            "materials": list(pf.materials), "notes": list(pf.notes),
+            "levels_mm": [float(v) for v in z], "layers": layers, "findings": [f.to_dict() for f in findings]}
+
+
+def _shared(sections) -> tuple[float, int]:
+    """Area two bodies share in a layer (ignoring seams thinner than NOISE_MM,
+    which are touching faces a hair apart), and how many pairs touch."""
+    geoms = np.array([s for _, s in sections], dtype=object)
+    if len(geoms) < 2:
+        return 0.0, 0
+    tree = shapely.STRtree(geoms)
+    a, b = tree.query(geoms, predicate="dwithin", distance=NOISE_MM)
+    keep = a < b
+    area = 0.0
+    for i, j in zip(a[keep], b[keep]):
+        inter = geoms[i].intersection(geoms[j])
+        for g in shapely.get_parts(inter):
+            if g.area > 0 and 2 * g.area / g.length >= NOISE_MM:
+                area += g.area
+    return area, int(np.count_nonzero(keep))
+
+
+def _layer_heights(z: np.ndarray, layer: float) -> list[Finding]:
+    out = []
+    for z0, z1 in zip(z, z[1:]):
+        t = z1 - z0
+        k = t / layer
+        ok = round(k) >= 1 and abs(k - round(k)) * layer <= 1e-4
+        out.append(Finding("thickness.layers", f"z {z0:.3f}-{z1:.3f}", t, layer, Severity.PASS if ok else Severity.FAIL,
+                           f"{t:.4g} mm is {k:.4g} layers of {layer:g} mm"))
+    return out

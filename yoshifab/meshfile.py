@@ -1,0 +1,128 @@
+"""Bodies from print files: a 3MF (ours or anyone's) or a set of STLs.
+
+trimesh reads the files (scene graph, transforms, units). A 3MF whose one
+mesh object holds several parts (PrusaSlicer's flavour) is split by the
+volume ranges of its ``Metadata/Slic3r_PE_model.config``.
+"""
+
+from __future__ import annotations
+
+import io
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Body:
+    """One solid of a print file, in millimetres, placed as the file places it.
+
+    Attributes:
+        raw_vertices: how many vertices the file stores for it.
+        unused_vertices: stored vertices no triangle uses.
+        duplicate_vertices: used vertices at another's position (merged).
+    """
+
+    name: str
+    vertices: np.ndarray
+    triangles: np.ndarray
+    raw_vertices: int
+    unused_vertices: int
+    duplicate_vertices: int
+
+
+@dataclass(frozen=True)
+class PrintFile:
+    path: str
+    bodies: tuple[Body, ...]
+    materials: tuple[str, ...]
+    notes: tuple[str, ...]
+
+
+def _merged(name: str, vertices: np.ndarray, triangles: np.ndarray, stored: int | None = None) -> Body:
+    """Merge vertices at the same position (to 1e-9 mm), counting the duplicates."""
+    stored = len(vertices) if stored is None else stored
+    used, triangles = np.unique(triangles, return_inverse=True)
+    vertices, triangles = vertices[used], triangles.reshape(-1, 3)
+    key = np.round(vertices / 1e-9).astype(np.int64)
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    tris = inverse.reshape(-1)[triangles]
+    keep = (tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 0] != tris[:, 2])
+    return Body(name, vertices[first], tris[keep], stored, stored - len(used), len(used) - len(first))
+
+
+def _slic3r_volumes(data: bytes) -> list[tuple[str, int, int]]:
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as z:
+            cfg = ET.fromstring(z.read("Metadata/Slic3r_PE_model.config"))
+    except (KeyError, zipfile.BadZipFile, ET.ParseError):
+        return []
+    out = []
+    for v in cfg.iterfind("./object/volume"):
+        meta = {m.get("key"): m.get("value") for m in v.findall("metadata")}
+        out.append((meta.get("name", "volume"), int(v.get("firstid")), int(v.get("lastid"))))
+    return out
+
+
+def _materials(data: bytes) -> tuple[str, ...]:
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as z:
+            root = ET.fromstring(z.read("3D/3dmodel.model"))
+    except (KeyError, zipfile.BadZipFile, ET.ParseError):
+        return ()
+    return tuple(b.get("name", "") for b in root.iter() if b.tag.endswith("}base"))
+
+
+#: Proper rotations that turn a file's thickness axis onto z.
+UP = {
+    "z": np.eye(3),
+    "y": np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]),   # (x, y, z) -> (x, -z, y)
+    "x": np.array([[0.0, 0, -1], [0, 1, 0], [1, 0, 0]]),   # (x, y, z) -> (-z, y, x)
+}
+
+
+def load(paths, up: str = "z") -> PrintFile:
+    """Read a 3MF, or one or more STL files (one body each).
+
+    Args:
+        up: the file's thickness axis (the authors' file has y); turned onto z.
+    """
+    import trimesh
+
+    if up not in UP:
+        raise ValueError(f"up = {up!r}: use x, y or z")
+    paths = [Path(p) for p in paths]
+    bodies, notes, materials = [], [], ()
+    if len(paths) == 1 and paths[0].suffix.lower() == ".3mf":
+        data = paths[0].read_bytes()
+        scene = trimesh.load(io.BytesIO(data), file_type="3mf", process=False)
+        materials = _materials(data)
+        nodes = list(scene.graph.nodes_geometry)
+        volumes = _slic3r_volumes(data)
+        for node in nodes:
+            transform, gname = scene.graph[node]
+            mesh = scene.geometry[gname]
+            verts = trimesh.transform_points(np.asarray(mesh.vertices, float), transform)
+            faces = np.asarray(mesh.faces, np.int64)
+            if len(nodes) == 1 and volumes and volumes[-1][2] + 1 == len(faces):
+                for name, a, b in volumes:
+                    part = faces[a:b + 1]
+                    bodies.append(_merged(name, verts, part, stored=len(np.unique(part))))
+                notes.append(f"one mesh object split into {len(volumes)} parts by Slic3r_PE_model.config")
+            else:
+                bodies.append(_merged(str(node), verts, faces))
+    else:
+        for p in paths:
+            if p.suffix.lower() != ".stl":
+                raise ValueError(f"{p}: give one .3mf or one or more .stl files")
+            mesh = trimesh.load(p, file_type="stl", process=False)
+            bodies.append(_merged(p.stem, np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)))
+    if up != "z":
+        turn = UP[up]
+        bodies = [Body(b.name, b.vertices @ turn.T, b.triangles, b.raw_vertices, b.unused_vertices,
+                       b.duplicate_vertices) for b in bodies]
+        notes.append(f"thickness axis {up} turned onto z")
+    return PrintFile(" ".join(map(str, paths)), tuple(bodies), materials, tuple(notes))
