@@ -285,9 +285,17 @@ def validate(p: Params) -> None:
         raise ParamError("beta_deg", f"{p.beta_deg:g} deg must be > 180/(2n) = {lower:g} deg for n = {p.n} "
                          "(no Yoshimura exists below it)", f"give beta_deg > {lower:g}")
     if p.n == 3 and p.beta_deg < GOLDEN_BETA_DEG and not p.allow_non_metastable:
-        raise ParamError("beta_deg", f"{p.beta_deg:g} deg is below the Golden Ratio bound "
-                         f"{GOLDEN_BETA_DEG:.4f} deg (atan(1/phi)): the design is not meta-stable",
+        raise ParamError("beta_deg", f"{p.beta_deg:.10g} deg is below the Golden Ratio bound "
+                         f"{GOLDEN_BETA_DEG:.10g} deg (atan(1/phi)): the design is not meta-stable",
                          "give beta_deg >= 31.72, or pass --allow-non-metastable to build it anyway")
+    # In-plane features finer than this would vanish when the mesh is welded
+    # at tol.WELD_TOL_MM before the float32 STL; refuse them rather than
+    # build a body whose volume no longer matches its design.
+    smallest = 10 * tol.WELD_TOL_MM
+    for name in ("d1_mm", "d2_mm", "d3_mm", "r1_mm", "r2_mm"):
+        if getattr(p, name) < smallest:
+            raise ParamError(name, f"{getattr(p, name):g} mm is finer than the {smallest:g} mm the geometry "
+                             "resolves", f"give {name} >= {smallest:g}")
     if p.tpu.extruder == p.nylon.extruder:
         raise ParamError("nylon.extruder", f"TPU and nylon both on extruder {p.tpu.extruder}",
                          "give the two materials different extruders")
