@@ -11,8 +11,9 @@ The Python API::
 from .errors import CheckFailed, GeometryError, ParamError, YoshifabError
 from .params import Params, default_params, load_profile, make_params
 from .pipeline import Build, __version__, build, design_name, write
+from .sweeps import sweep
 
 __all__ = [
     "Build", "CheckFailed", "GeometryError", "ParamError", "Params", "YoshifabError",
-    "__version__", "build", "default_params", "design_name", "load_profile", "make_params", "write",
+    "__version__", "build", "default_params", "design_name", "load_profile", "make_params", "sweep", "write",
 ]

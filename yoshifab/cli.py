@@ -295,6 +295,60 @@ def _check_table(report: dict) -> None:
     console.print(table)
 
 
+@app.command()
+def sweep(
+    vary: Annotated[list[str], typer.Option(help="an axis: KEY=START:STOP:STEP or KEY=V1,V2,... (repeatable)")] = [],
+    zip_axes: Annotated[bool, typer.Option("--zip", help="pair the axes in order instead of their product")] = False,
+    cases: Annotated[Optional[str], typer.Option(help="a CSV (header of keys) or TOML ([[case]]) of cases")] = None,
+    profile: Annotated[str, typer.Option(help="base design profile")] = "table2",
+    set_: Annotated[list[str], typer.Option("--set", help="a fixed override for every case, KEY=VALUE")] = [],
+    metrics_only: Annotated[bool, typer.Option(help="no solids: regions, analytic volumes, kinematics, checks")] = False,
+    write_files_: Annotated[bool, typer.Option("--write", help="write each case's files (full builds)")] = False,
+    jobs: Annotated[Optional[str], typer.Option(help="worker processes (default: all cores)")] = None,
+    executor: Annotated[str, typer.Option(help="process, dask (a LocalCluster) or serial")] = "process",
+    scheduler: Annotated[Optional[str], typer.Option(help="a Dask scheduler, tcp://HOST:8786")] = None,
+    resume: Annotated[bool, typer.Option(help="keep the rows of an earlier run and do the rest")] = False,
+    out: Annotated[str, typer.Option(help="output folder")] = "out",
+    name: Annotated[str, typer.Option(help="sweep name: OUT/sweep-NAME/")] = "default",
+) -> None:
+    """Run a design-parameter sweep: rows.jsonl, results.csv / .parquet and charts in OUT/sweep-NAME/."""
+    import shutil
+
+    from . import sweeps as sw
+    from .errors import ParamError
+
+    try:
+        axes = dict(sw.parse_axis(v) for v in vary)
+        case_list = sw.cases_from_file(Path(cases)) if cases else sw.grid(axes, zip_axes)
+        if cases and vary:
+            _fail_input("vary: give --vary axes or --cases FILE, not both; fix: drop one")
+        if not case_list:
+            _fail_input("vary: no cases; fix: give --vary KEY=... or --cases FILE")
+        merged = sw.make_params_profile(profile, _overrides(set_))
+        n_jobs = int(jobs) if jobs is not None else None
+        if n_jobs is not None and n_jobs < 1:
+            raise ValueError
+    except ParamError as exc:
+        _fail_input(exc)
+    except ValueError:
+        _fail_input(f"jobs: {jobs!r} is not a positive integer; fix: give --jobs 2")
+    if write_files_ and metrics_only:
+        _fail_input("write: --write needs full builds; fix: drop --metrics-only")
+    if executor not in ("process", "dask", "serial"):
+        _fail_input(f"executor: {executor!r}; fix: use process, dask or serial")
+    folder = Path(out) / f"sweep-{name}"
+    if folder.exists() and not resume:
+        shutil.rmtree(folder)
+    rows = sw.run(case_list, merged, folder, metrics_only, write_files_, n_jobs, executor, scheduler)
+    varied = list(axes) or sorted({k for c in case_list for k in c})
+    for p in sw.finish(rows, folder, varied):
+        typer.echo(f"wrote {p}")
+    counts: dict = {}
+    for r in rows:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    typer.echo(f"{len(rows)} cases: " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())))
+
+
 def main() -> None:  # pragma: no cover - console entry point
     app()
 

@@ -150,8 +150,8 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
 
 
 def _validate(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], stl: dict[str, bytes]):
-    """Every check of SPEC section 4 that needs no kinematics; the findings and
-    the volumes of the solids as read back from their STL bytes."""
+    """Every check of SPEC section 4: on the plan, then on the solids as read
+    back from their STL bytes. The findings and the read-back volumes."""
     findings: list[Finding] = []
     volumes = {}
     for k, data in stl.items():
@@ -165,14 +165,19 @@ def _validate(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], s
     findings += checks.volume_matches("nylon", volumes["nylon"], planned["nylon"], planned["nylon"], 0.0)
     levels = [z for v in layers.values() for z0, z1, _ in v for z in (z0, z1)]
     findings += checks.no_overlap(overlap_volume(solids["tpu"], solids["nylon"], levels))
-    findings += checks.layer_multiples(p)
+    return findings + plan_findings(p, reg), volumes
+
+
+def plan_findings(p: Params, reg: Regions) -> list[Finding]:
+    """The checks that need no solids: layers, widths, bed, overhang, design, fold clearance."""
+    findings = checks.layer_multiples(p)
     nozzle = p.printer.nozzle_mm
     one = reg.module  # widths are checked on one module: the others are its copies
     for layer in ("base", "walls", "nylon", "top"):
         findings += checks.thin_features(layer, one[layer], nozzle)
     channels = shapely.set_precision(one["strip"].difference(shapely.union(one["walls_full"], one["cover"])), tol.GRID_MM)
     findings += checks.thin_features("channels", channels, nozzle)
-    lo, hi = _sheet_box(solids)
+    lo, hi = sheet_box(reg)
     findings += checks.bed_fit(p, tuple(hi - lo))
     findings += checks.overhang(reg.overhang.area)
     if p.n != 3:
@@ -183,7 +188,13 @@ def _validate(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], s
         findings.append(Finding("design.metastable", "beta_deg", p.beta_deg, GOLDEN_BETA_DEG, Severity.WARN,
                                 "below the Golden Ratio bound: built on request, not meta-stable"))
     findings += _fold_clearance(p)
-    return findings, volumes
+    return findings
+
+
+def sheet_box(reg: Regions) -> tuple[np.ndarray, np.ndarray]:
+    """Plan (x, y) bounding box of the sheet: base, nylon and cover."""
+    b = np.array([g.bounds for g in (reg.outline, reg.nylon, reg.cover) if not g.is_empty])
+    return b[:, :2].min(0), b[:, 2:].max(0)
 
 
 def _fold_clearance(p: Params) -> list[Finding]:
@@ -208,17 +219,10 @@ def _fold_clearance(p: Params) -> list[Finding]:
     return out
 
 
-def _sheet_box(solids: dict[str, Solid]) -> tuple[np.ndarray, np.ndarray]:
-    """Plan (x, y) bounding box of all solids."""
-    lo = np.min([s.bounds[0][:2] for s in solids.values()], axis=0)
-    hi = np.max([s.bounds[1][:2] for s in solids.values()], axis=0)
-    return lo, hi
-
-
 def _derived(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], volumes: dict[str, float]) -> dict:
     """The report's derived geometry: the numbers a designer reads first."""
     fold = folded_state(p.n, p.beta_deg)
-    lo, hi = _sheet_box(solids)
+    lo, hi = sheet_box(reg)
     density = {"tpu": p.tpu.density_g_cm3, "nylon": p.nylon.density_g_cm3}
     return {
         "facet_height_w_mm": pat.w, "groove_g1_mm": pat.g1, "groove_g2_mm": pat.g2,

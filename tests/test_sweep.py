@@ -1,0 +1,109 @@
+"""Sweeps: the same rows serially, in processes and on Dask; resumable; invalid cases are rows."""
+
+import json
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from typer.testing import CliRunner
+
+from yoshifab import sweep as api_sweep
+
+from yoshifab.cli import app
+from yoshifab.sweeps import TIMING, finish, grid, make_params_profile, parse_axis, run
+
+runner = CliRunner()
+MERGED = make_params_profile("table2", {"modules": 1})
+
+
+def _cases(n_beta, n_len):
+    return grid({"beta_deg": list(np.linspace(30.5, 46.0, n_beta).round(4)),
+                 "length_mm": list(np.linspace(6, 90, n_len).round(3))})
+
+
+def _strip(rows):
+    return [{k: v for k, v in r.items() if k not in TIMING} for r in rows]
+
+
+def _compare_executors(cases, tmp_path):
+    serial = run(cases, MERGED, tmp_path / "s", jobs=1, progress=False)
+    procs = run(cases, MERGED, tmp_path / "p", jobs=2, executor="process", progress=False)
+    dask = run(cases, MERGED, tmp_path / "d", jobs=2, executor="dask", progress=False)
+    assert _strip(serial) == _strip(procs) == _strip(dask)
+    statuses = {r["status"] for r in serial}
+    assert {"invalid"} < statuses  # some refused, some built
+    return serial
+
+
+def test_same_rows_serial_parallel_and_dask(tmp_path):
+    rows = _compare_executors(_cases(10, 6), tmp_path)
+    bad = [r for r in rows if r["status"] == "invalid"]
+    assert bad and all(r["reasons"] and "fix:" in r["reasons"] for r in bad)
+    ok = [r for r in rows if r["status"] != "invalid"]
+    assert all(r["w_mm"] == pytest.approx(r["length_mm"] / 2 * np.tan(np.radians(r["beta_deg"]))) for r in ok)
+
+
+@pytest.mark.slow
+def test_same_rows_a_few_hundred_cases(tmp_path):
+    _compare_executors(_cases(20, 15), tmp_path)
+
+
+def test_a_killed_sweep_resumes_without_repeating_or_losing(tmp_path):
+    cases = _cases(6, 5)
+    folder = tmp_path / "sw"
+    first = run(cases, MERGED, folder, jobs=1, progress=False, stop_after=7)
+    assert len(first) == 7
+    with open(folder / "rows.jsonl", "a") as fh:
+        fh.write('{"case": 99, "status": "pa')  # torn by the kill
+    rows = run(cases, MERGED, folder, jobs=2, progress=False)
+    assert [r["case"] for r in rows] == list(range(len(cases)))
+    lines = (folder / "rows.jsonl").read_text().splitlines()
+    good = [json.loads(x)["case"] for x in lines if x.endswith("}")]
+    assert len(good) == len(lines) - 1  # only the torn line is not a row
+    assert sorted(good) == list(range(len(cases)))  # every case once
+    again = run(cases, MERGED, folder, jobs=2, progress=False)  # a finished sweep does nothing
+    assert (folder / "rows.jsonl").read_text().splitlines() == lines and _strip(again) == _strip(rows)
+
+
+def test_table_and_charts_come_from_the_rows(tmp_path):
+    rows = run(_cases(4, 3), MERGED, tmp_path, jobs=1, progress=False)
+    paths = {p.name: p for p in finish(rows, tmp_path, ["beta_deg", "length_mm"])}
+    t = pq.read_table(paths["results.parquet"])
+    assert t.num_rows == len(rows) and t.column("case").to_pylist() == list(range(len(rows)))
+    assert paths["results.csv"].read_text().splitlines()[0].startswith("case,status,reasons")
+    from matplotlib.image import imread
+
+    for name in ("metrics-vs-beta_deg.png", "metrics-vs-length_mm.png", "status-map.png"):
+        img = imread(paths[name])
+        assert len(np.unique((img[..., :3] * 255).astype(int).reshape(-1, 3), axis=0)) > 10
+
+
+def test_full_builds_write_each_case(tmp_path):
+    r = runner.invoke(app, ["sweep", "--vary", "beta=32,40", "--set", "modules=1", "--write", "--jobs", "1",
+                            "--out", str(tmp_path), "--name", "full"])
+    assert r.exit_code == 0, r.output
+    folder = tmp_path / "sweep-full"
+    assert (folder / "case-0001" / "case-0001.3mf").exists()
+    rows = [json.loads(x) for x in (folder / "rows.jsonl").read_text().splitlines()]
+    assert all(row["triangles"] > 1000 for row in rows)
+    assert (folder / "time-vs-triangles.png").exists()
+
+
+def test_zip_cases_file_and_api(tmp_path):
+    axes = dict([parse_axis("beta=32:36:2"), parse_axis("length=40,50,60")])
+    assert len(grid(axes, zip_axes=True)) == 3 and len(grid(axes)) == 9
+    csv = tmp_path / "cases.csv"
+    csv.write_text("beta,length\n32,40\n36,55\n")
+    r = runner.invoke(app, ["sweep", "--cases", str(csv), "--metrics-only", "--jobs", "1", "--out", str(tmp_path)])
+    assert r.exit_code == 0 and "2 cases" in r.stdout
+    t = api_sweep({"beta": [32, 34]}, {"modules": 1})
+    assert t.num_rows == 2 and t.column("beta_deg").to_pylist() == [32.0, 34.0]
+
+
+@pytest.mark.parametrize("args,word", [(["--vary", "beta"], "vary"), (["--vary", "bta=1,2"], "unknown"),
+                                       (["--vary", "beta=40:30:1"], "STOP"), (["--jobs", "0", "--vary", "beta=32"], "jobs"),
+                                       (["--vary", "beta=32", "--executor", "mpi"], "executor")])
+def test_bad_sweep_input_exit_2(tmp_path, args, word):
+    r = runner.invoke(app, ["sweep", *args, "--metrics-only", "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and word in r.stderr
+    assert not (tmp_path / "o").exists()

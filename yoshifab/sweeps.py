@@ -1,0 +1,388 @@
+"""Design-parameter sweeps: cases -> rows, in parallel, resumable, to a table.
+
+A sweep is a list of cases (each a dict of parameter overrides) over a base
+profile. Each case becomes one row: its parameters, a status (pass, warn,
+fail, or invalid / error with the reason), and the numbers a designer
+compares. ``metrics_only`` skips the solids (regions, analytic volumes and
+masses, kinematics and every check that needs no solid); a full case is a
+whole build, optionally written to ``OUT/sweep-NAME/case-XXXX/``.
+
+Rows are appended, one JSON line each, to ``rows.jsonl`` as cases finish, so
+an interrupted sweep resumes where it stopped and a finished one re-runs
+nothing. The table (CSV and Parquet) and the charts are made from those rows.
+Cases run in worker processes (``concurrent.futures``) or on Dask
+distributed (a ``LocalCluster`` or a scheduler address).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+import json
+import math
+import os
+import time
+from dataclasses import asdict, replace
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+from .errors import ParamError
+from .params import ALIASES, GOLDEN_BETA_DEG, Params, load_profile, make_params, resolve_profile, load_toml
+
+#: Columns every row has, in this order (parameters follow).
+METRICS = ("case", "status", "reasons", "w_mm", "folded_height_mm", "stroke_3_modules_mm", "tilt_deg",
+           "mass_tpu_g", "mass_nylon_g", "sheet_x_mm", "sheet_y_mm", "fits_bed", "triangles", "seconds")
+PARAMS = tuple(f for f in Params.__dataclass_fields__ if f not in ("printer", "tpu", "nylon"))
+TIMING = ("seconds",)
+
+
+# ----- defining a sweep -----
+
+def parse_axis(spec: str) -> tuple[str, list]:
+    """``beta=31.72:45:0.5`` (start:stop:step, stop included) or ``length=40,50,60``."""
+    key, sep, values = spec.partition("=")
+    key = ALIASES.get(key.strip(), key.strip())
+    if not sep or not key or not values.strip():
+        raise ParamError("vary", f"{spec!r} is not KEY=START:STOP:STEP or KEY=V1,V2,...",
+                         "give e.g. --vary beta=31.72:45:0.5 or --vary length=40,50,60")
+    if key not in PARAMS:
+        raise ParamError(f"vary {key}", "unknown parameter", f"use one of: {', '.join(PARAMS)}")
+    if ":" in values:
+        try:
+            start, stop, step = (float(v) for v in values.split(":"))
+        except ValueError:
+            raise ParamError(f"vary {key}", f"{values!r} is not START:STOP:STEP",
+                             f"give e.g. {key}=31.72:45:0.5") from None
+        if not step > 0 or stop < start:
+            raise ParamError(f"vary {key}", "needs STEP > 0 and STOP >= START", f"give e.g. {key}=31.72:45:0.5")
+        count = int(math.floor((stop - start) / step + 1e-9)) + 1
+        return key, [round(start + i * step, 12) for i in range(count)]
+    return key, [v.strip() for v in values.split(",") if v.strip()]
+
+
+def grid(axes: dict[str, list], zip_axes: bool = False) -> list[dict]:
+    """The cases of some axes: their product, or (``zip_axes``) paired in order."""
+    keys = list(axes)
+    if zip_axes:
+        lengths = {len(v) for v in axes.values()}
+        if len(lengths) > 1:
+            raise ParamError("zip", f"axes of different lengths {sorted(lengths)}", "give axes of one length")
+        combos = zip(*axes.values())
+    else:
+        combos = itertools.product(*axes.values())
+    return [dict(zip(keys, c)) for c in combos]
+
+
+def cases_from_file(path: Path) -> list[dict]:
+    """Cases from a CSV (a header of parameter names) or a TOML file ([[case]] tables)."""
+    path = Path(path)
+    if path.suffix.lower() == ".csv":
+        with open(path, newline="") as fh:
+            return [{ALIASES.get(k, k): v for k, v in row.items() if v != ""} for row in csv.DictReader(fh)]
+    data = load_toml(path)
+    if set(data) - {"case"}:
+        raise ParamError("cases", f"{path} has tables other than [[case]]", "list the cases as [[case]] tables")
+    return [{ALIASES.get(k, k): v for k, v in c.items()} for c in data.get("case", [])]
+
+
+# ----- one case -----
+
+def _status(findings) -> tuple[str, str]:
+    from .checks import verdict
+
+    v = verdict(findings).value
+    reasons = sorted({f.check for f in findings if f.severity.value in ("warn", "fail")})
+    return ("pass" if v in ("pass", "info") else v), ";".join(reasons)
+
+
+def _kinematics(p: Params) -> dict:
+    from .kinematics import folded_state, one_popout
+
+    fold = folded_state(p.n, p.beta_deg)
+    tan_b = math.tan(math.radians(p.beta_deg))
+    tilt = None
+    if p.n == 3 and p.beta_deg >= GOLDEN_BETA_DEG:
+        tilt = math.degrees(one_popout(p.beta_deg)["gamma"])
+    return {"folded_height_mm": fold.height_over_L * p.length_mm,
+            "stroke_3_modules_mm": 3 * p.length_mm * (tan_b - fold.height_over_L), "tilt_deg": tilt}
+
+
+def run_case(job: tuple) -> dict:
+    """One row. ``job`` is (index, overrides, profile mapping, metrics_only, write_dir or None)."""
+    index, overrides, merged, metrics_only, write_dir = job
+    t = time.perf_counter()
+    row: dict[str, Any] = {k: None for k in METRICS}
+    row.update({"case": index, **{k: overrides.get(k) for k in PARAMS}})
+    try:
+        p = make_params(merged, overrides)
+        row.update({k: v for k, v in asdict(p).items() if k in PARAMS})
+        if metrics_only:
+            row.update(_metrics_only(p))
+        else:
+            row.update(_full(p, write_dir, index))
+        row.update(_kinematics(p))
+    except ParamError as exc:
+        row.update(status="invalid", reasons=str(exc))
+    except Exception as exc:  # a case that breaks is a row, and the sweep goes on
+        row.update(status="error", reasons=f"{type(exc).__name__}: {exc}")
+    row["seconds"] = round(time.perf_counter() - t, 6)
+    return row
+
+
+def _masses(p: Params, volumes: dict) -> dict:
+    return {"mass_tpu_g": volumes["tpu"] * p.tpu.density_g_cm3 / 1000,
+            "mass_nylon_g": volumes["nylon"] * p.nylon.density_g_cm3 / 1000}
+
+
+def _sheet(p: Params, lo, hi) -> dict:
+    sx, sy = float(hi[0] - lo[0]), float(hi[1] - lo[1])
+    bx, by = p.printer.bed_x_mm, p.printer.bed_y_mm
+    return {"sheet_x_mm": sx, "sheet_y_mm": sy, "fits_bed": bool((sx <= bx and sy <= by) or (sx <= by and sy <= bx))}
+
+
+def _metrics_only(p: Params) -> dict:
+    from .bounds import check_design
+    from .pattern import layout
+    from .pipeline import plan_findings, sheet_box
+    from .regions import plan
+
+    pat = layout(p)
+    module = layout(replace(p, modules=1))
+    check_design(p, module)
+    reg = plan(p, pat, module)
+    status, reasons = _status(plan_findings(p, reg))
+    volumes = {k: sum(r.area * (z1 - z0) for z0, z1, r in v) for k, v in reg.layers(p).items()}
+    return {"status": status, "reasons": reasons, "w_mm": pat.w, **_masses(p, volumes), **_sheet(p, *sheet_box(reg))}
+
+
+def _full(p: Params, write_dir, index: int) -> dict:
+    from .pipeline import build, sheet_box, write
+
+    b = build(p, name=f"case-{index:04d}")
+    if write_dir is not None:
+        write(b, write_dir)
+    status, reasons = _status(b.findings)
+    d = b.report["derived"]
+    return {"status": status, "reasons": reasons, "w_mm": b.pattern.w, **_masses(p, d["volume_mm3"]),
+            **_sheet(p, *sheet_box(b.regions)), "triangles": sum(d["triangles"].values())}
+
+
+# ----- running -----
+
+def _done(rows_path: Path) -> dict[int, dict]:
+    """Rows already finished (a torn last line from a kill is ignored)."""
+    out = {}
+    if rows_path.exists():
+        for line in rows_path.read_text().splitlines():
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            out[row["case"]] = row
+    return out
+
+
+def _executor(kind: str, jobs: int, scheduler: str | None):
+    if kind == "dask" or scheduler:
+        from dask.distributed import Client, LocalCluster
+
+        if scheduler:
+            return Client(scheduler), None
+        cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None)
+        return Client(cluster), cluster
+    if kind == "process":
+        from concurrent.futures import ProcessPoolExecutor
+
+        return ProcessPoolExecutor(max_workers=jobs), None
+    if kind == "serial":
+        return None, None
+    raise ParamError("executor", f"{kind!r} is not an executor", "use serial, process or dask")
+
+
+def run(cases: list[dict], merged: dict, folder: Path, metrics_only: bool = True, write: bool = False,
+        jobs: int | None = None, executor: str = "process", scheduler: str | None = None,
+        progress: bool = True, stop_after: int | None = None) -> list[dict]:
+    """Run every case not yet in ``folder/rows.jsonl``; return all rows by case.
+
+    Args:
+        stop_after: stop once this many new rows are in (tests use it to
+            interrupt a sweep as a kill would).
+    """
+    folder.mkdir(parents=True, exist_ok=True)
+    rows_path = folder / "rows.jsonl"
+    done = _done(rows_path)
+    todo = [(i, c, merged, metrics_only, (folder if write else None)) for i, c in enumerate(cases) if i not in done]
+    jobs = jobs or os.cpu_count() or 1
+    pool, cluster = _executor("serial" if jobs == 1 and executor == "process" else executor, jobs, scheduler)
+    new = 0
+    bar = _progress(len(cases), len(done)) if progress else None
+    try:
+        with open(rows_path, "a") as out:
+            if rows_path.stat().st_size and not rows_path.read_bytes().endswith(b"\n"):
+                out.write("\n")  # end a line torn by a kill, so the next row starts clean
+            for row in _results(pool, todo):
+                out.write(json.dumps(row, sort_keys=True) + "\n")  # one line, one write: a kill tears at most it
+                out.flush()
+                done[row["case"]] = row
+                new += 1
+                if bar:
+                    bar[0].advance(bar[1])
+                if stop_after is not None and new >= stop_after:
+                    break
+    finally:
+        if bar:
+            bar[0].stop()
+        if pool is not None:
+            (pool.close() if hasattr(pool, "gather") else pool.shutdown(cancel_futures=True))
+        if cluster is not None:
+            cluster.close()
+    return [done[i] for i in sorted(done)]
+
+
+def _results(pool, todo):
+    if pool is None:
+        yield from map(run_case, todo)
+    elif hasattr(pool, "gather"):  # dask
+        from dask.distributed import as_completed
+
+        for fut in as_completed(pool.map(run_case, todo, pure=False)):
+            yield fut.result()
+    else:
+        from concurrent.futures import as_completed
+
+        futures = [pool.submit(run_case, job) for job in todo]
+        for fut in as_completed(futures):
+            yield fut.result()
+
+
+def _progress(total: int, already: int):
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColumn, TextColumn, TimeRemainingColumn
+    from rich.text import Text
+
+    class Rate(ProgressColumn):
+        def render(self, task):
+            return Text(f"{task.speed:.1f} cases/s" if task.speed else "- cases/s")
+
+    prog = Progress(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(), Rate(), TimeRemainingColumn())
+    task = prog.add_task("sweep", total=total, completed=already)
+    prog.start()
+    return prog, task
+
+
+# ----- the table and charts -----
+
+def columns(rows: list[dict]) -> list[str]:
+    return list(METRICS) + [k for k in PARAMS if any(r.get(k) is not None for r in rows)]
+
+
+def csv_bytes(rows: list[dict]) -> bytes:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=columns(rows), extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow(r)
+    return buf.getvalue().encode()
+
+
+def table(rows: list[dict]):
+    """The rows as a pyarrow Table."""
+    import pyarrow as pa
+
+    return pa.Table.from_pylist([{k: r.get(k) for k in columns(rows)} for r in rows])
+
+
+def parquet_bytes(rows: list[dict]) -> bytes:
+    import pyarrow.parquet as pq
+
+    buf = io.BytesIO()
+    pq.write_table(table(rows), buf)
+    return buf.getvalue()
+
+
+def charts(rows: list[dict], varied: list[str]) -> dict[str, bytes]:
+    """PNG charts from the table: each metric against each varied parameter,
+    a pass/fail map over the first two axes, build time against triangles."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = {}
+    metrics = ("w_mm", "folded_height_mm", "stroke_3_modules_mm", "tilt_deg", "mass_tpu_g", "mass_nylon_g")
+    ok = [r for r in rows if r["status"] in ("pass", "warn", "fail")]
+    for key in varied:
+        fig, axes = plt.subplots(2, 3, figsize=(12, 6.5), dpi=100)
+        for ax, m in zip(axes.ravel(), metrics):
+            pts = sorted((float(r[key]), r[m]) for r in ok if r.get(m) is not None and r.get(key) is not None)
+            if pts:
+                ax.plot(*zip(*pts), ".", ms=4)
+            ax.set_xlabel(key)
+            ax.set_ylabel(m)
+        fig.tight_layout()
+        out[f"metrics-vs-{key}.png"] = _png(fig, plt)
+    if len(varied) >= 2:
+        a, b = varied[:2]
+        colours = {"pass": "tab:green", "warn": "tab:orange", "fail": "tab:red", "invalid": "lightgrey", "error": "black"}
+        fig, ax = plt.subplots(figsize=(6.5, 5), dpi=100)
+        for status, c in colours.items():
+            pts = [(float(r[a]), float(r[b])) for r in rows if r["status"] == status and r.get(a) is not None
+                   and r.get(b) is not None]
+            if pts:
+                ax.scatter(*zip(*pts), c=c, s=18, label=status, marker="s")
+        ax.set_xlabel(a)
+        ax.set_ylabel(b)
+        ax.legend(fontsize=8)
+        ax.set_title("status over the first two axes")
+        out["status-map.png"] = _png(fig, plt)
+    timed = [(r["triangles"], r["seconds"]) for r in rows if r.get("triangles")]
+    if timed:
+        fig, ax = plt.subplots(figsize=(6, 4.5), dpi=100)
+        ax.plot(*zip(*timed), "o", ms=4)
+        ax.set_xlabel("triangles (TPU + nylon)")
+        ax.set_ylabel("case seconds")
+        ax.set_title("build time against triangle count")
+        out["time-vs-triangles.png"] = _png(fig, plt)
+    return out
+
+
+def _png(fig, plt) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def finish(rows: list[dict], folder: Path, varied: list[str]) -> list[Path]:
+    """Write the table (CSV, Parquet) and the charts, atomically."""
+    from .export.write import write_files
+
+    files = {"results.csv": csv_bytes(rows), "results.parquet": parquet_bytes(rows), **charts(rows, varied)}
+    return write_files(folder, files)
+
+
+def sweep(axes: dict[str, Iterable], params: dict | None = None, profile: str = "table2", zip_axes: bool = False,
+          metrics_only: bool = True, jobs: int | None = 1, executor: str = "process", folder: Path | None = None):
+    """The Python API: a sweep to a pyarrow Table (nothing written unless ``folder``)."""
+    import tempfile
+
+    merged = make_params_profile(profile, params or {})
+    cases = grid({ALIASES.get(k, k): list(v) for k, v in axes.items()}, zip_axes)
+    if folder is None:
+        with tempfile.TemporaryDirectory() as tmp:
+            rows = run(cases, merged, Path(tmp), metrics_only, False, jobs, executor, progress=False)
+    else:
+        rows = run(cases, merged, Path(folder), metrics_only, False, jobs, executor, progress=False)
+    return table(rows)
+
+
+def make_params_profile(profile: str, overrides: dict) -> dict:
+    """A profile mapping with fixed overrides applied (the sweep's base), checked once."""
+    merged = load_profile(profile)
+    for k, v in overrides.items():
+        from .params import _set
+
+        _set(merged, k, v)
+    return merged
