@@ -349,6 +349,30 @@ def sweep(
     typer.echo(f"{len(rows)} cases: " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())))
 
 
+@app.command()
+def bench(
+    quick: Annotated[bool, typer.Option(help="a small run (under a minute) that makes every chart")] = False,
+    out: Annotated[str, typer.Option(help="output folder for the charts and the table")] = "out/bench",
+) -> None:
+    """Speed against accuracy: charts and a table, and the budgets beside the measurements."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from .bench import run_bench
+
+    res = run_bench(Path(out), quick)
+    console = Console()
+    table = Table(title=f"budgets (start-up {res['startup_s']:.3f} s)")
+    for col in ("budget", "target", "measured", "met"):
+        table.add_column(col)
+    for r in res["budgets"]:
+        fmt = (lambda v: "-" if v is None else f"{v:.3g}")
+        table.add_row(r["budget"], fmt(r["target"]), fmt(r["measured"]),
+                      "-" if r["met"] is None else ("yes" if r["met"] else "[red]MISSED[/]"))
+    console.print(table)
+    console.print(f"charts and bench.json / bench.csv in {out}")
+
+
 def main() -> None:  # pragma: no cover - console entry point
     app()
 

@@ -1,0 +1,31 @@
+"""`yoshifab bench --quick`: every chart and a table of real measurements."""
+
+import json
+
+import numpy as np
+from typer.testing import CliRunner
+
+from yoshifab.cli import app
+
+
+def test_quick_bench(tmp_path):
+    r = CliRunner().invoke(app, ["bench", "--quick", "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    res = json.loads((tmp_path / "bench.json").read_text())
+    for name in ("tessellation.png", "methods.png", "solver.png", "scaling.png", "bench.csv"):
+        assert (tmp_path / name).stat().st_size > 1000
+    t = res["tessellation"]
+    tol = [row["chord_tol_mm"] for row in t]
+    assert tol == sorted(tol, reverse=True)
+    # Finer tolerance: smaller measured error, more triangles; the error stays within the tolerance.
+    assert np.all(np.diff([row["radial_error_mm"] for row in t]) < 0)
+    assert np.all(np.diff([row["area_error"] for row in t]) < 0)
+    assert np.all(np.diff([row["triangles"] for row in t]) > 0)
+    assert all(row["radial_error_mm"] <= row["chord_tol_mm"] + 1e-6 for row in t)
+    stack = next(m for m in res["methods"] if m["method"] == "stack")
+    assert stack["watertight_cases"] == stack["cases"] and stack["volume_error_max"] < 1e-6
+    assert all(s["steps_1"] > 0 for s in res["solver"]) and res["solver"][-1]["err_1"] < 1e-13
+    assert [row["modules"] for row in res["scaling"]] == [1, 3] and all(row["whole_s"] > 0 for row in res["scaling"])
+    names = {b["budget"] for b in res["budgets"]}
+    assert "geometry, 3 modules (s)" in names and "sweep full builds (cases/s)" in names
+    assert 0 < res["startup_s"] < 5

@@ -1,0 +1,293 @@
+"""``yoshifab bench``: speed against accuracy, measured, with the project's budgets.
+
+Every point is measured here (medians of repeats); nothing is estimated.
+Charts (PNG) and a table (JSON and CSV) go to ``OUT/``:
+
+* tessellation: chord tolerance -> triangles, build time, file size, and the
+  hole error measured on the written STL (sectioned, against true circles);
+* methods: the stack and CSG solids -> time, volume error, and how many of a
+  set of hard cases each writes watertight;
+* solver: tolerance -> bisection steps, time, tilt error;
+* scaling: whole-command time and peak memory from 1 to 100 modules, fitted;
+* budgets: the targets beside the measurements, and a B-rep CAD build of the
+  same sheet (build123d, if installed) as the peer.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+#: The project's targets (build issue, sweep issue).
+BUDGETS = {
+    "whole build, 3 modules (s)": ("le", 0.6), "whole build, 36 modules (s)": ("le", 0.8),
+    "geometry, 3 modules (s)": ("le", 0.06), "geometry, 36 modules (s)": ("le", 0.3),
+    "sweep metrics-only (cases/s)": ("ge", 200.0), "sweep full builds (cases/s)": ("ge", 5.0),
+}
+#: The printer's resolutions, marked on the tessellation chart (mm).
+RESOLUTION = {"nozzle 0.4": 0.4, "layer 0.1": 0.1, "XY step 0.0125": 0.0125}
+
+_CHILD = """
+import resource, subprocess, sys, time
+t = time.perf_counter()
+rc = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode
+print(time.perf_counter() - t, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, rc)
+"""
+
+
+def whole_process(args: list[str], repeat: int) -> tuple[float, float]:
+    """Median wall time (s) and peak RSS (MiB) of a command, each run in a fresh parent."""
+    times, rss = [], []
+    for _ in range(repeat):
+        out = subprocess.run([sys.executable, "-c", _CHILD, *args], capture_output=True, text=True, check=True)
+        dt, kb, rc = out.stdout.split()
+        if rc != "0":
+            raise RuntimeError(f"{' '.join(args)} exited {rc}")
+        times.append(float(dt))
+        rss.append(int(kb) / 1024)
+    return statistics.median(times), statistics.median(rss)
+
+
+def _median(fn, repeat):
+    runs = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        runs.append(time.perf_counter() - t)
+    return statistics.median(runs), out
+
+
+def tessellation(tols, modules: int, repeat: int) -> list[dict]:
+    from .bodies import mesh_section
+    from .export.stl import read_stl
+    from .pipeline import build
+    from .params import default_params
+
+    rows = []
+    for tol in tols:
+        p = default_params(chord_tol=tol, modules=modules)
+        dt, b = _median(lambda: build(p), repeat)
+        v, t = read_stl(b.files[f"{b.name}-tpu.stl"])
+        sec = mesh_section(v, t, p.t3_mm / 2)
+        rings = [np.asarray(r.coords)[:-1] for g in getattr(sec, "geoms", [sec]) for r in g.interiors]
+        radial, area = [], []
+        for x, y, d in b.pattern.holes:
+            ring = min(rings, key=lambda c: np.hypot(*(c.mean(0) - (x, y))))
+            pts = np.vstack([ring, (ring + np.roll(ring, -1, 0)) / 2])  # corners and chord midpoints
+            radial.append(np.max(np.abs(np.hypot(pts[:, 0] - x, pts[:, 1] - y) - d / 2)))
+            a = 0.5 * abs(np.dot(ring[:, 0], np.roll(ring[:, 1], -1)) - np.dot(ring[:, 1], np.roll(ring[:, 0], -1)))
+            area.append(abs(a - math.pi * d * d / 4) / (math.pi * d * d / 4))
+        rows.append({"chord_tol_mm": tol, "triangles": sum(b.report["derived"]["triangles"].values()),
+                     "build_s": dt, "file_kb": sum(len(x) for x in b.files.values()) / 1024,
+                     "radial_error_mm": float(np.max(radial)), "area_error": float(np.max(area))})
+    return rows
+
+
+HARD = {"default": {}, "n4 beta40": {"n": 4, "beta_deg": 40.0}, "beta 32": {"beta_deg": 32.0},
+        "holes cut walls": {"r1": 2.0, "r2": 2.0}, "thin walls": {"d3": 0.05, "d1": 1.9, "d2": 2.4},
+        "L 8": {"length": 8.0, "d1": 0.5, "d2": 0.5, "d3": 0.2, "r1": 0.3, "r2": 0.2, "seam_overlap_mm": 1.0},
+        "n6 m5": {"n": 6, "modules": 5}, "beta 44": {"beta_deg": 44.0}}
+
+
+def methods(repeat: int, cases=HARD) -> list[dict]:
+    from .pipeline import build
+    from .params import default_params
+
+    rows = []
+    for method in ("stack", "csg"):
+        ok, errors, times = 0, [], []
+        for over in cases.values():
+            p = default_params(**over)
+            dt, b = _median(lambda: build(p, method=method), repeat)
+            times.append(b.report["timings_s"]["solids"])
+            ok += b.ok
+            plan = {k: sum(r.area * (z1 - z0) for z0, z1, r in v) for k, v in b.regions.layers(p).items()}
+            errors.append(max(abs(b.report["derived"]["volume_mm3"][k] - plan[k]) / plan[k] for k in plan))
+        rows.append({"method": method, "solids_s_median": statistics.median(times),
+                     "volume_error_max": float(max(errors)), "watertight_cases": ok, "cases": len(cases)})
+    return rows
+
+
+def solver(beta_deg: float = 36.0) -> list[dict]:
+    from .kinematics import one_popout, two_popout
+
+    ref1, ref2 = one_popout(beta_deg, 1e-16), two_popout(beta_deg, 1e-16)
+    rows = []
+    for e in range(2, 16):
+        tol = 10.0 ** -e
+        t1, s1 = _median(lambda: one_popout(beta_deg, tol), 11)
+        t2, s2 = _median(lambda: two_popout(beta_deg, tol), 11)
+        rows.append({"tol": tol, "steps_1": s1.iterations, "us_1": t1 * 1e6, "err_1": abs(s1["gamma"] - ref1["gamma"]),
+                     "steps_2": s2.iterations, "us_2": t2 * 1e6, "err_2": abs(s2["gamma"] - ref2["gamma"])})
+    return rows
+
+
+def scaling(modules_list, repeat: int, tmp: str) -> list[dict]:
+    rows = []
+    exe = [sys.executable, "-m", "yoshifab.cli", "build", "--out", tmp]
+    for m in modules_list:
+        dt, rss = whole_process([*exe, "--modules", str(m)], repeat)
+        rows.append({"modules": m, "facets": 12 * m, "whole_s": dt, "peak_rss_mib": rss})
+    return rows
+
+
+def _sweep_rate(metrics_only: bool, count: int) -> float:
+    from .sweeps import grid, make_params_profile, run
+
+    cases = grid({"beta_deg": list(np.linspace(31.72, 44, count).round(4))})
+    with tempfile.TemporaryDirectory() as tmp:
+        t = time.perf_counter()
+        run(cases, make_params_profile("table2", {}), Path(tmp), metrics_only, jobs=2, progress=False)
+        return count / (time.perf_counter() - t)
+
+
+def _geometry(modules: int, repeat: int) -> float:
+    from .pipeline import build
+    from .params import default_params
+
+    p = default_params(modules=modules)
+    runs = [build(p).report["timings_s"] for _ in range(repeat)]
+    return statistics.median(r["layout"] + r["regions"] + r["solids"] for r in runs)
+
+
+def budgets(quick: bool, repeat: int, tmp: str, scale_rows: list[dict]) -> list[dict]:
+    measured = {}
+    whole = {r["modules"]: r["whole_s"] for r in scale_rows}
+    exe = [sys.executable, "-m", "yoshifab.cli", "build", "--out", tmp]
+    for m in (3, 36):
+        measured[f"whole build, {m} modules (s)"] = whole.get(m) or whole_process([*exe, "--modules", str(m)], repeat)[0]
+        measured[f"geometry, {m} modules (s)"] = _geometry(m, repeat)
+    measured["sweep metrics-only (cases/s)"] = _sweep_rate(True, 20 if quick else 200)
+    measured["sweep full builds (cases/s)"] = _sweep_rate(False, 6 if quick else 20)
+    rows = []
+    for k, (op, target) in BUDGETS.items():
+        v = measured[k]
+        rows.append({"budget": k, "target": target, "measured": v, "met": v <= target if op == "le" else v >= target})
+    try:
+        import build123d  # noqa: F401
+    except ImportError:
+        rows.append({"budget": "B-rep peer (build123d)", "target": None, "measured": None, "met": None,
+                     "note": "build123d not installed: pip install build123d"})
+    else:
+        for m in ((3,) if quick else (3, 36)):
+            dt, _ = whole_process([sys.executable, "-m", "yoshifab.peer_brep", str(m), tmp], 1 if quick else 3)
+            ours = whole.get(m) or measured.get(f"whole build, {m} modules (s)")
+            rows.append({"budget": f"B-rep peer, {m} modules, whole (s)", "target": ours, "measured": dt,
+                         "met": dt >= ours, "note": f"build123d/OCCT; yoshifab {ours:.2f} s, {dt / ours:.1f}x faster"})
+    return rows
+
+
+def startup(repeat: int) -> float:
+    return whole_process([sys.executable, "-c", "import yoshifab.cli"], repeat)[0]
+
+
+def _charts(res: dict) -> dict[str, bytes]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = {}
+    t = res["tessellation"]
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2), dpi=100)
+    tol = [r["chord_tol_mm"] for r in t]
+    ax[0].loglog(tol, [r["radial_error_mm"] for r in t], "o-", label="hole radius error (measured), mm")
+    ax[0].loglog(tol, [r["area_error"] for r in t], "s-", label="hole area error (relative)")
+    for name, v in RESOLUTION.items():
+        ax[0].axhline(v, ls=":", c="grey")
+        ax[0].text(tol[0], v * 1.1, name, fontsize=7, color="grey")
+    ax[0].axvline(0.01, c="tab:red", lw=1)
+    ax[0].text(0.01, ax[0].get_ylim()[0] * 2, " default", color="tab:red", fontsize=8)
+    ax[0].set_xlabel("chord tolerance, mm")
+    ax[0].invert_xaxis()
+    ax[0].legend(fontsize=7)
+    ax[0].set_title("accuracy")
+    ax[1].semilogx(tol, [r["triangles"] for r in t], "o-", label="triangles")
+    ax[1].set_xlabel("chord tolerance, mm")
+    ax[1].set_ylabel("triangles")
+    ax[1].invert_xaxis()
+    a2 = ax[1].twinx()
+    a2.semilogx(tol, [r["build_s"] for r in t], "k--", label="build s")
+    a2.set_ylabel("build time, s")
+    ax[1].set_title("cost")
+    fig.tight_layout()
+    out["tessellation.png"] = _png(fig, plt)
+    s = res["scaling"]
+    fig, ax = plt.subplots(figsize=(6, 4.2), dpi=100)
+    f = np.array([r["facets"] for r in s])
+    w = np.array([r["whole_s"] for r in s])
+    ax.plot(f, w, "o", label="whole build, s")
+    if len(f) > 1:
+        k, c = np.polyfit(f, w, 1)
+        ax.plot(f, k * f + c, "-", label=f"fit: {k * 1e3:.2f} ms/facet + {c:.2f} s")
+    a2 = ax.twinx()
+    a2.plot(f, [r["peak_rss_mib"] for r in s], "s", c="tab:orange", label="peak RSS, MiB")
+    a2.set_ylabel("MiB")
+    ax.set_xlabel("facets (12 per module)")
+    ax.set_ylabel("s")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title("scaling")
+    out["scaling.png"] = _png(fig, plt)
+    m = res["methods"]
+    fig, ax = plt.subplots(figsize=(6, 4.2), dpi=100)
+    for r in m:
+        ax.scatter(r["solids_s_median"], max(r["volume_error_max"], 1e-16), s=60,
+                   label=f"{r['method']}: {r['watertight_cases']}/{r['cases']} hard cases watertight")
+    ax.set_yscale("log")
+    ax.set_xlabel("solids time, median s")
+    ax.set_ylabel("max relative volume error")
+    ax.legend(fontsize=8)
+    ax.set_title("methods")
+    out["methods.png"] = _png(fig, plt)
+    sv = res["solver"]
+    fig, ax = plt.subplots(figsize=(6, 4.2), dpi=100)
+    ax.loglog([r["tol"] for r in sv], [max(r["err_1"], 1e-17) for r in sv], "o-", label="1 pop-out tilt error, rad")
+    ax.loglog([r["tol"] for r in sv], [max(r["err_2"], 1e-17) for r in sv], "s-", label="2 pop-out tilt error, rad")
+    ax.invert_xaxis()
+    ax.set_xlabel("solver tolerance")
+    ax.legend(fontsize=8)
+    ax.set_title("kinematics solver (steps: log2(width/tol))")
+    out["solver.png"] = _png(fig, plt)
+    return out
+
+
+def _png(fig, plt) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def run_bench(out: Path, quick: bool = False) -> dict:
+    from .export.write import write_files
+
+    repeat = 1 if quick else 5
+    with tempfile.TemporaryDirectory() as tmp:
+        res = {"quick": quick, "startup_s": startup(3 if quick else 7)}
+        tols = [0.5, 0.05, 0.005, 5e-4] if quick else [0.5, 0.2, 0.1, 0.05, 0.02, 0.01, 0.005, 0.002, 1e-3, 5e-4, 1e-4]
+        res["tessellation"] = tessellation(tols, 1 if quick else 3, repeat)
+        res["methods"] = methods(1 if quick else 3, dict(list(HARD.items())[:3]) if quick else HARD)
+        res["solver"] = solver()
+        res["scaling"] = scaling([1, 3] if quick else [1, 3, 10, 36, 100], 1 if quick else 3, tmp)
+        res["budgets"] = budgets(quick, 1 if quick else 3, tmp, res["scaling"])
+    table = io.StringIO()
+    w = csv.writer(table, lineterminator="\n")
+    w.writerow(["section", "key", "value"])
+    for section in ("tessellation", "methods", "solver", "scaling", "budgets"):
+        for i, row in enumerate(res[section]):
+            for k, v in row.items():
+                w.writerow([section, f"{i}.{k}", v])
+    files = {"bench.json": (json.dumps(res, indent=1) + "\n").encode(), "bench.csv": table.getvalue().encode(),
+             **_charts(res)}
+    write_files(out, files)
+    return res
