@@ -11,13 +11,12 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 from yoshifab import build, default_params
+from yoshifab.bench import whole_process
 
 TARGETS = {  # from the build issue: whole command and geometry (layout + regions + solids), seconds
     3: {"whole": 0.6, "geometry": 0.06},
@@ -33,28 +32,6 @@ def geometry_time(modules: int, method: str, repeat: int) -> tuple[float, dict, 
         runs.append(b.report["timings_s"])
     stages = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
     return statistics.median(sum(r[k] for k in GEOMETRY) for r in runs), stages, b.report["derived"]["triangles"]
-
-
-_CHILD = """
-import resource, subprocess, sys, time
-t = time.perf_counter()
-rc = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL).returncode
-dt = time.perf_counter() - t
-print(dt, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, rc)
-"""
-
-
-def whole_process(args: list[str], repeat: int) -> tuple[float, float]:
-    """Median wall time and peak RSS (MiB) of a command, each run in a fresh parent."""
-    times, rss = [], []
-    for _ in range(repeat):
-        out = subprocess.run([sys.executable, "-c", _CHILD, *args], capture_output=True, text=True, check=True)
-        dt, kb, rc = out.stdout.split()
-        if rc != "0":
-            raise SystemExit(f"{' '.join(args)} exited {rc}")
-        times.append(float(dt))
-        rss.append(int(kb) / 1024)
-    return statistics.median(times), statistics.median(rss)
 
 
 def main() -> None:

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import statistics
-import time
 from pathlib import Path
 
 from yoshifab.kinematics import chain, one_popout, two_popout
@@ -19,13 +17,7 @@ from yoshifab.kinematics.space import enumerate_tops
 from yoshifab.params import GOLDEN_BETA_DEG
 
 
-def timed(fn, repeat=7):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times), out
+from yoshifab.bench import _median as timed  # noqa: E402  one timing helper for every benchmark
 
 
 def main() -> None:

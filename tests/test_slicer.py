@@ -6,7 +6,6 @@ Needs the ``prusa-slicer`` CLI (Debian: ``apt-get install prusa-slicer``;
 Slicing takes a few seconds, so the default build is sliced once.
 """
 
-import io
 import os
 import re
 import shutil

@@ -28,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .export.png import figure_png
+
 #: The project's targets (build issue, sweep issue).
 BUDGETS = {
     "whole build, 3 modules (s)": ("le", 0.6), "whole build, 36 modules (s)": ("le", 0.8),
@@ -221,7 +223,7 @@ def _charts(res: dict) -> dict[str, bytes]:
     a2.set_ylabel("build time, s")
     ax[1].set_title("cost")
     fig.tight_layout()
-    out["tessellation.png"] = _png(fig, plt)
+    out["tessellation.png"] = figure_png(fig)
     s = res["scaling"]
     fig, ax = plt.subplots(figsize=(6, 4.2), dpi=100)
     f = np.array([r["facets"] for r in s])
@@ -237,7 +239,7 @@ def _charts(res: dict) -> dict[str, bytes]:
     ax.set_ylabel("s")
     ax.legend(loc="upper left", fontsize=8)
     ax.set_title("scaling")
-    out["scaling.png"] = _png(fig, plt)
+    out["scaling.png"] = figure_png(fig)
     m = res["methods"]
     fig, ax = plt.subplots(figsize=(6, 4.2), dpi=100)
     for r in m:
@@ -248,7 +250,7 @@ def _charts(res: dict) -> dict[str, bytes]:
     ax.set_ylabel("max relative volume error")
     ax.legend(fontsize=8)
     ax.set_title("methods")
-    out["methods.png"] = _png(fig, plt)
+    out["methods.png"] = figure_png(fig)
     sv = res["solver"]
     fig, ax = plt.subplots(figsize=(6, 4.2), dpi=100)
     ax.loglog([r["tol"] for r in sv], [max(r["err_1"], 1e-17) for r in sv], "o-", label="1 pop-out tilt error, rad")
@@ -257,15 +259,8 @@ def _charts(res: dict) -> dict[str, bytes]:
     ax.set_xlabel("solver tolerance")
     ax.legend(fontsize=8)
     ax.set_title("kinematics solver (steps: log2(width/tol))")
-    out["solver.png"] = _png(fig, plt)
+    out["solver.png"] = figure_png(fig)
     return out
-
-
-def _png(fig, plt) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", metadata={"Software": None})
-    plt.close(fig)
-    return buf.getvalue()
 
 
 def run_bench(out: Path, quick: bool = False) -> dict:

@@ -267,7 +267,6 @@ def check(
 
 
 def _check_table(report: dict) -> None:
-    from collections import Counter
 
     from rich.console import Console
     from rich.table import Table

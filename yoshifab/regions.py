@@ -120,7 +120,7 @@ def _chord(poly: Polygon, x: float) -> tuple[float, float]:
 
 def _tile(p: Params, pat: Pattern) -> dict[str, shapely.Geometry]:
     """Every layer's region of a sheet, computed directly (exact, slower)."""
-    C, H, f = pat.circumference, pat.height, p.seam_overlap_mm
+    C, H = pat.circumference, pat.height
     tris = [Polygon(t) for t in pat.facets]
     seam_idx = np.flatnonzero(pat.seam)
     seam_tris = {int(i): tris[i] for i in seam_idx}

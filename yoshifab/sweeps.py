@@ -27,10 +27,11 @@ from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any, Iterable
 
-import numpy as np
+
+from .export.png import figure_png
 
 from .errors import ParamError
-from .params import ALIASES, GOLDEN_BETA_DEG, Params, load_profile, make_params, resolve_profile, load_toml
+from .params import ALIASES, GOLDEN_BETA_DEG, Params, load_profile, make_params, load_toml
 
 #: Columns every row has, in this order (parameters follow).
 METRICS = ("case", "status", "reasons", "w_mm", "folded_height_mm", "stroke_3_modules_mm", "tilt_deg",
@@ -322,7 +323,7 @@ def charts(rows: list[dict], varied: list[str]) -> dict[str, bytes]:
             ax.set_xlabel(key)
             ax.set_ylabel(m)
         fig.tight_layout()
-        out[f"metrics-vs-{key}.png"] = _png(fig, plt)
+        out[f"metrics-vs-{key}.png"] = figure_png(fig)
     if len(varied) >= 2:
         a, b = varied[:2]
         colours = {"pass": "tab:green", "warn": "tab:orange", "fail": "tab:red", "invalid": "lightgrey", "error": "black"}
@@ -336,7 +337,7 @@ def charts(rows: list[dict], varied: list[str]) -> dict[str, bytes]:
         ax.set_ylabel(b)
         ax.legend(fontsize=8)
         ax.set_title("status over the first two axes")
-        out["status-map.png"] = _png(fig, plt)
+        out["status-map.png"] = figure_png(fig)
     timed = [(r["triangles"], r["seconds"]) for r in rows if r.get("triangles")]
     if timed:
         fig, ax = plt.subplots(figsize=(6, 4.5), dpi=100)
@@ -344,15 +345,8 @@ def charts(rows: list[dict], varied: list[str]) -> dict[str, bytes]:
         ax.set_xlabel("triangles (TPU + nylon)")
         ax.set_ylabel("case seconds")
         ax.set_title("build time against triangle count")
-        out["time-vs-triangles.png"] = _png(fig, plt)
+        out["time-vs-triangles.png"] = figure_png(fig)
     return out
-
-
-def _png(fig, plt) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", metadata={"Software": None})
-    plt.close(fig)
-    return buf.getvalue()
 
 
 def finish(rows: list[dict], folder: Path, varied: list[str]) -> list[Path]:
