@@ -338,7 +338,10 @@ def sweep(
     folder = Path(out) / f"sweep-{name}"
     if folder.exists() and not resume:
         shutil.rmtree(folder)
-    rows = sw.run(case_list, merged, folder, metrics_only, write_files_, n_jobs, executor, scheduler)
+    try:
+        rows = sw.run(case_list, merged, folder, metrics_only, write_files_, n_jobs, executor, scheduler)
+    except ParamError as exc:
+        _fail_input(exc)
     varied = list(axes) or sorted({k for c in case_list for k in c})
     for p in sw.finish(rows, folder, varied):
         typer.echo(f"wrote {p}")

@@ -188,7 +188,11 @@ def _done(rows_path: Path) -> dict[int, dict]:
 
 def _executor(kind: str, jobs: int, scheduler: str | None):
     if kind == "dask" or scheduler:
-        from dask.distributed import Client, LocalCluster
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError:
+            raise ParamError("executor", "dask needs Dask distributed, which is not installed",
+                             "pip install 'yoshifab[sweep]', or use --executor process") from None
 
         if scheduler:
             return Client(scheduler), None
@@ -212,12 +216,12 @@ def run(cases: list[dict], merged: dict, folder: Path, metrics_only: bool = True
         stop_after: stop once this many new rows are in (tests use it to
             interrupt a sweep as a kill would).
     """
-    folder.mkdir(parents=True, exist_ok=True)
+    jobs = jobs or os.cpu_count() or 1
+    pool, cluster = _executor("serial" if jobs == 1 and executor == "process" else executor, jobs, scheduler)
+    folder.mkdir(parents=True, exist_ok=True)  # only once the executor exists: a refused run writes nothing
     rows_path = folder / "rows.jsonl"
     done = _done(rows_path)
     todo = [(i, c, merged, metrics_only, (folder if write else None)) for i, c in enumerate(cases) if i not in done]
-    jobs = jobs or os.cpu_count() or 1
-    pool, cluster = _executor("serial" if jobs == 1 and executor == "process" else executor, jobs, scheduler)
     new = 0
     bar = _progress(len(cases), len(done)) if progress else None
     try:
