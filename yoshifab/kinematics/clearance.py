@@ -90,8 +90,9 @@ class Clearance:
     unreachable: tuple[str, ...]
 
 
-def clearance(beta_deg: float, d1_mm: float, d2_mm: float, panel_mm: float) -> list[Clearance]:
-    """Both orientations' limits and which states they cannot reach."""
+@lru_cache(maxsize=256)
+def clearance(beta_deg: float, d1_mm: float, d2_mm: float, panel_mm: float) -> tuple[Clearance, ...]:
+    """Both orientations' limits and which states they cannot reach (cached: a sweep asks often)."""
     limit = {"inclined": math.degrees(2 * math.atan(d1_mm / (2 * panel_mm))),
              "horizontal": math.degrees(2 * math.atan(d2_mm / (2 * panel_mm)))}
     folds = module_folds(beta_deg)
@@ -107,4 +108,4 @@ def clearance(beta_deg: float, d1_mm: float, d2_mm: float, panel_mm: float) -> l
             if any(closing[k] > limit[k] + 1e-9 for k in limit):
                 bad.append(s)
         out.append(Clearance(orientation, limit, worst, tuple(bad)))
-    return out
+    return tuple(out)
