@@ -107,3 +107,16 @@ def test_bad_sweep_input_exit_2(tmp_path, args, word):
     r = runner.invoke(app, ["sweep", *args, "--metrics-only", "--out", str(tmp_path / "o")])
     assert r.exit_code == 2 and word in r.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_metrics_only_agrees_with_full_builds(tmp_path):
+    """The closed forms (metrics.py) and the full builds give the same numbers."""
+    cases = grid({"beta_deg": [31.72, 36.0, 42.0], "length_mm": [30.0, 70.0]})
+    fast = run(cases, MERGED, tmp_path / "m", metrics_only=True, jobs=1, progress=False)
+    full = run(cases, MERGED, tmp_path / "f", metrics_only=False, jobs=1, progress=False)
+    for a, b in zip(fast, full):
+        assert a["status"] == b["status"] or (a["status"], b["status"]) == ("pass", "warn")
+        for k in ("w_mm", "folded_height_mm", "sheet_x_mm", "sheet_y_mm"):
+            assert a[k] == pytest.approx(b[k], rel=1e-9, abs=1e-6), k
+        for k in ("mass_tpu_g", "mass_nylon_g"):
+            assert a[k] == pytest.approx(b[k], rel=2e-4), k  # true circles against the hole polygons

@@ -146,7 +146,9 @@ def scaling(modules_list, repeat: int, tmp: str) -> list[dict]:
 def _sweep_rate(metrics_only: bool, count: int) -> float:
     from .sweeps import grid, make_params_profile, run
 
-    cases = grid({"beta_deg": list(np.linspace(31.72, 44, count).round(4))})
+    side = max(2, int(math.ceil(math.sqrt(count))))  # a beta x L grid, as a designer sweeps
+    cases = grid({"beta_deg": list(np.linspace(31.72, 44, side).round(4)),
+                  "length_mm": list(np.linspace(30, 90, side).round(3))})[:count]
     with tempfile.TemporaryDirectory() as tmp:
         t = time.perf_counter()
         run(cases, make_params_profile("table2", {}), Path(tmp), metrics_only, jobs=2, progress=False)

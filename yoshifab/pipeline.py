@@ -180,6 +180,12 @@ def plan_findings(p: Params, reg: Regions) -> list[Finding]:
     lo, hi = sheet_box(reg)
     findings += checks.bed_fit(p, tuple(hi - lo))
     findings += checks.overhang(reg.overhang.area)
+    return findings + design_findings(p)
+
+
+def design_findings(p: Params) -> list[Finding]:
+    """Meta-stability and fold clearance: what the design itself says."""
+    findings = []
     if p.n != 3:
         findings.append(Finding("design.metastable", "beta_deg", p.beta_deg, GOLDEN_BETA_DEG, Severity.INFO,
                                 f"the paper proves meta-stability for n = 3 only; n = {p.n} is built as a "
@@ -187,8 +193,7 @@ def plan_findings(p: Params, reg: Regions) -> list[Finding]:
     elif p.beta_deg < GOLDEN_BETA_DEG:
         findings.append(Finding("design.metastable", "beta_deg", p.beta_deg, GOLDEN_BETA_DEG, Severity.WARN,
                                 "below the Golden Ratio bound: built on request, not meta-stable"))
-    findings += _fold_clearance(p)
-    return findings
+    return findings + _fold_clearance(p)
 
 
 def sheet_box(reg: Regions) -> tuple[np.ndarray, np.ndarray]:

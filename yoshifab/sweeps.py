@@ -3,8 +3,9 @@
 A sweep is a list of cases (each a dict of parameter overrides) over a base
 profile. Each case becomes one row: its parameters, a status (pass, warn,
 fail, or invalid / error with the reason), and the numbers a designer
-compares. ``metrics_only`` skips the solids (regions, analytic volumes and
-masses, kinematics and every check that needs no solid); a full case is a
+compares. ``metrics_only`` skips the solids and the sheet's overlays: closed-form
+areas, volumes and masses (``metrics.py``), kinematics, and every check that
+needs no solid; a full case is a
 whole build, optionally written to ``OUT/sweep-NAME/case-XXXX/``.
 
 Rows are appended, one JSON line each, to ``rows.jsonl`` as cases finish, so
@@ -29,6 +30,8 @@ from typing import Any, Iterable
 
 
 from .export.png import figure_png
+
+import numpy as np
 
 from .errors import ParamError
 from .params import ALIASES, GOLDEN_BETA_DEG, Params, load_profile, make_params, load_toml
@@ -145,18 +148,18 @@ def _sheet(p: Params, lo, hi) -> dict:
 
 
 def _metrics_only(p: Params) -> dict:
+    """Closed-form areas and checks (``metrics.py``): no overlay of the sheet, no solid."""
     from .bounds import check_design
+    from .metrics import metrics_findings, plan_metrics, volumes
     from .pattern import layout
-    from .pipeline import plan_findings, sheet_box
-    from .regions import plan
 
     pat = layout(p)
     module = layout(replace(p, modules=1))
     check_design(p, module)
-    reg = plan(p, pat, module)
-    status, reasons = _status(plan_findings(p, reg))
-    volumes = {k: sum(r.area * (z1 - z0) for z0, z1, r in v) for k, v in reg.layers(p).items()}
-    return {"status": status, "reasons": reasons, "w_mm": pat.w, **_masses(p, volumes), **_sheet(p, *sheet_box(reg))}
+    a = plan_metrics(p, module, pat)
+    status, reasons = _status(metrics_findings(p, pat, a))
+    return {"status": status, "reasons": reasons, "w_mm": pat.w, **_masses(p, volumes(p, a)),
+            **_sheet(p, np.array(a["sheet_lo"]), np.array(a["sheet_hi"]))}
 
 
 def _full(p: Params, write_dir, index: int) -> dict:
