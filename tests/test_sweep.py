@@ -102,7 +102,8 @@ def test_zip_cases_file_and_api(tmp_path):
 
 @pytest.mark.parametrize("args,word", [(["--vary", "beta"], "vary"), (["--vary", "bta=1,2"], "unknown"),
                                        (["--vary", "beta=40:30:1"], "STOP"), (["--jobs", "0", "--vary", "beta=32"], "jobs"),
-                                       (["--vary", "beta=32", "--executor", "mpi"], "executor")])
+                                       (["--vary", "beta=32", "--executor", "mpi"], "executor"),
+                                       (["--vary", "beta=32", "--set", "d1=-1"], "d1_mm")])
 def test_bad_sweep_input_exit_2(tmp_path, args, word):
     r = runner.invoke(app, ["sweep", *args, "--metrics-only", "--out", str(tmp_path / "o")])
     assert r.exit_code == 2 and word in r.stderr

@@ -34,7 +34,7 @@ from .export.png import figure_png
 import numpy as np
 
 from .errors import ParamError
-from .params import ALIASES, GOLDEN_BETA_DEG, Params, load_profile, make_params, load_toml
+from .params import ALIASES, GOLDEN_BETA_DEG, Params, _set, load_profile, load_toml, make_params
 
 #: Columns every row has, in this order (parameters follow).
 METRICS = ("case", "status", "reasons", "w_mm", "folded_height_mm", "stroke_3_modules_mm", "tilt_deg",
@@ -380,10 +380,10 @@ def sweep(axes: dict[str, Iterable], params: dict | None = None, profile: str = 
 
 
 def make_params_profile(profile: str, overrides: dict) -> dict:
-    """A profile mapping with fixed overrides applied (the sweep's base), checked once."""
+    """A profile mapping with fixed overrides applied (the sweep's base), checked once:
+    a bad ``--set`` is an input error (exit 2), not a sweep of invalid rows."""
     merged = load_profile(profile)
     for k, v in overrides.items():
-        from .params import _set
-
         _set(merged, k, v)
+    make_params(merged)
     return merged
