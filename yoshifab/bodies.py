@@ -20,6 +20,12 @@ reference method the benchmark compares against.
 
 Either result is handed to manifold3d once, whose status check is the
 closedness proof of record.
+
+manifold3d 3.x and 4.x both work: 4.0 dropped ``FillRule`` (a CrossSection
+of contours is always a Positive-rule union, 3.x's default too) and made the
+Manifold constructor raise ``ManifoldError`` on a mesh that is not an oriented
+2-manifold where 3.x returned one with an error status. :func:`to_manifold`
+is the one place that knows.
 """
 
 from __future__ import annotations
@@ -67,10 +73,31 @@ def cross_section(region: shapely.Geometry) -> m3d.CrossSection:
     for poly in shapely.get_parts(shapely.orient_polygons(region)):
         contours.append(np.asarray(poly.exterior.coords)[:-1])
         contours.extend(np.asarray(r.coords)[:-1] for r in poly.interiors)
-    cs = m3d.CrossSection(contours, m3d.FillRule.Positive)
+    cs = m3d.CrossSection(contours)  # the Positive fill rule (the only one in 4.x, the default in 3.x)
     if not region.is_empty and cs.is_empty():
         raise GeometryError("a non-empty region gave an empty cross-section")
     return cs
+
+
+#: manifold3d >= 4 raises this on a bad mesh; 3.x never raises (status only).
+_MANIFOLD_ERROR = getattr(m3d, "ManifoldError", ())
+
+
+def to_manifold(vertices: np.ndarray, triangles: np.ndarray) -> tuple[m3d.Manifold | None, m3d.Error]:
+    """A triangle mesh as a manifold3d Manifold, and manifold3d's verdict on it.
+
+    Returns ``(None, code)`` when the mesh is not a closed, consistently
+    oriented 2-manifold (``code`` is never ``NoError`` then), so callers see
+    one behaviour on manifold3d 3.x (an error status) and 4.x (an exception).
+    """
+    mesh = m3d.Mesh64(vert_properties=np.ascontiguousarray(vertices, np.float64),
+                      tri_verts=np.ascontiguousarray(triangles, np.uint64))
+    try:
+        body = m3d.Manifold(mesh)
+    except _MANIFOLD_ERROR as exc:
+        return None, exc.code
+    status = body.status()
+    return (body if status == m3d.Error.NoError else None), status
 
 
 def slab(region: shapely.Geometry, z0: float, z1: float) -> m3d.Manifold:
@@ -94,19 +121,23 @@ def solid(material: str, slabs, method: str = "stack") -> Solid:
     """
     if method == "stack":
         verts, tris = stack_mesh(slabs)
-        body = m3d.Manifold(m3d.Mesh64(vert_properties=verts, tri_verts=tris.astype(np.uint64)))
+        body, status = to_manifold(verts, tris)
     elif method == "csg":
         parts = [slab(r, z0, z1) for z0, z1, r in slabs if not r.is_empty]
         body = m3d.Manifold.batch_boolean(parts, m3d.OpType.Add) if len(parts) > 1 else parts[0]
         # The union leaves points a hair apart where slabs meet; collapse
         # edges shorter than the weld tolerance before float32 export.
         body = body.simplify(tol.WELD_TOL_MM)
-        mesh = body.to_mesh64()
-        verts, tris = np.asarray(mesh.vert_properties[:, :3], float), np.asarray(mesh.tri_verts, np.int64)
+        status = body.status()
+        if status == m3d.Error.NoError:
+            mesh = body.to_mesh64()
+            verts, tris = np.asarray(mesh.vert_properties[:, :3], float), np.asarray(mesh.tri_verts, np.int64)
+        else:
+            body = None
     else:
         raise ValueError(f"method {method!r}: use one of {', '.join(METHODS)}")
-    if body.status() != m3d.Error.NoError or body.is_empty():
-        raise GeometryError(f"{material} solid ({method}): manifold3d status {body.status()}")
+    if body is None or body.is_empty():
+        raise GeometryError(f"{material} solid ({method}): manifold3d status {status.name}")
     return Solid(material, verts, tris, float(body.volume()), body)
 
 
@@ -143,9 +174,9 @@ def stacked_solid(material: str, module_slabs, step: int, count: int, method: st
     used, tris = np.unique(tris, return_inverse=True)
     tris = tris.reshape(-1, 3)
     verts = verts[used]
-    body = m3d.Manifold(m3d.Mesh64(vert_properties=verts, tri_verts=tris.astype(np.uint64)))
-    if body.status() != m3d.Error.NoError or body.is_empty():
-        raise GeometryError(f"{material}: {count} module copies do not join ({body.status()})")
+    body, status = to_manifold(verts, tris)
+    if body is None or body.is_empty():
+        raise GeometryError(f"{material}: {count} module copies do not join ({status.name})")
     return Solid(material, verts, tris.astype(np.int64), float(body.volume()), body)
 
 
@@ -155,16 +186,15 @@ def mesh_status(vertices: np.ndarray, triangles: np.ndarray) -> tuple[str, float
     ``NoError`` means every edge joins exactly two triangles with opposite
     orientation: closed and consistently oriented.
     """
-    body = m3d.Manifold(m3d.Mesh64(vert_properties=np.ascontiguousarray(vertices, np.float64),
-                                   tri_verts=np.ascontiguousarray(triangles, np.uint64)))
-    status = body.status().name
-    return status, float(body.volume()) if status == "NoError" else 0.0
+    body, status = to_manifold(vertices, triangles)
+    return status.name, float(body.volume()) if body is not None else 0.0
 
 
 def mesh_section(vertices: np.ndarray, triangles: np.ndarray, z: float) -> shapely.Geometry:
     """The plan section of a closed mesh at height ``z`` (manifold3d's slice), as shapely."""
-    body = m3d.Manifold(m3d.Mesh64(vert_properties=np.ascontiguousarray(vertices, np.float64),
-                                   tri_verts=np.ascontiguousarray(triangles, np.uint64)))
+    body, status = to_manifold(vertices, triangles)
+    if body is None:
+        raise GeometryError(f"cannot section a mesh that is not closed ({status.name})")
     outer, inner = [], []
     for c in body.slice(z).to_polygons():
         c = np.asarray(c)
