@@ -70,7 +70,7 @@ def test_table_and_charts_come_from_the_rows(tmp_path):
     paths = {p.name: p for p in finish(rows, tmp_path, ["beta_deg", "length_mm"])}
     t = pq.read_table(paths["results.parquet"])
     assert t.num_rows == len(rows) and t.column("case").to_pylist() == list(range(len(rows)))
-    assert paths["results.csv"].read_text().splitlines()[0].startswith("case,status,reasons")
+    assert paths["results.csv"].read_text().splitlines()[0].startswith("case,key,status,reasons")
     from matplotlib.image import imread
 
     for name in ("metrics-vs-beta_deg.png", "metrics-vs-length_mm.png", "status-map.png"):
@@ -117,7 +117,54 @@ def test_metrics_only_agrees_with_full_builds(tmp_path):
     full = run(cases, MERGED, tmp_path / "f", metrics_only=False, jobs=1, progress=False)
     for a, b in zip(fast, full):
         assert a["status"] == b["status"] or (a["status"], b["status"]) == ("pass", "warn")
-        for k in ("w_mm", "folded_height_mm", "sheet_x_mm", "sheet_y_mm"):
+        for k in ("w_mm", "folded_height_per_module_mm", "folded_length_mm", "sheet_x_mm", "sheet_y_mm"):
             assert a[k] == pytest.approx(b[k], rel=1e-9, abs=1e-6), k
         for k in ("mass_tpu_g", "mass_nylon_g"):
             assert a[k] == pytest.approx(b[k], rel=2e-4), k  # true circles against the hole polygons
+
+
+def test_resume_into_another_sweep_is_refused(tmp_path):
+    """The review's scenario: beta=32,34, then beta=40,42 --resume into the same folder
+    must not hand back the 32/34 rows as 40/42."""
+    base = ["--metrics-only", "--jobs", "1", "--set", "modules=1", "--out", str(tmp_path), "--name", "r"]
+    first = runner.invoke(app, ["sweep", "--vary", "beta=32,34", *base])
+    assert first.exit_code == 0, first.output
+    rows_before = (tmp_path / "sweep-r" / "rows.jsonl").read_bytes()
+    again = runner.invoke(app, ["sweep", "--vary", "beta=40,42", "--resume", *base])
+    assert again.exit_code == 2
+    assert "resume" in again.stderr and "case 0" in again.stderr and "fix:" in again.stderr
+    assert (tmp_path / "sweep-r" / "rows.jsonl").read_bytes() == rows_before  # nothing touched
+    # The same sweep resumes (and re-runs nothing); without --resume the new sweep starts afresh.
+    assert runner.invoke(app, ["sweep", "--vary", "beta=32,34", "--resume", *base]).exit_code == 0
+    assert (tmp_path / "sweep-r" / "rows.jsonl").read_bytes() == rows_before
+    fresh = runner.invoke(app, ["sweep", "--vary", "beta=40,42", *base])
+    assert fresh.exit_code == 0
+    t = pq.read_table(tmp_path / "sweep-r" / "results.parquet")
+    assert t.column("beta_deg").to_pylist() == [40.0, 42.0]
+
+
+def test_rows_are_keyed_by_their_whole_case(tmp_path):
+    """A row is matched to its case by a hash of the case, never by position: the
+    same cases in another order take their own rows, and a changed base profile is refused."""
+    from yoshifab.errors import ParamError
+    from yoshifab.sweeps import case_key
+
+    cases = grid({"beta_deg": [32.0, 36.0, 40.0]})
+    folder = tmp_path / "k"
+    rows = run(cases, MERGED, folder, jobs=1, progress=False)
+    assert len({r["key"] for r in rows}) == 3
+    assert case_key(MERGED, cases[0], True) != case_key(MERGED, cases[0], False)
+    assert case_key(MERGED, {"beta_deg": 32.0}, True) != case_key(MERGED, {"beta_deg": 34.0}, True)
+    # Hand the folder a definition of the same cases reversed: each row still belongs to its beta.
+    import json as _json
+
+    from yoshifab.sweeps import definition
+
+    rev = cases[::-1]
+    (folder / "sweep.json").write_text(_json.dumps(definition(rev, MERGED, True, False)))
+    again = run(rev, MERGED, folder, jobs=1, progress=False)
+    assert [r["beta_deg"] for r in again] == [40.0, 36.0, 32.0]
+    assert [r["w_mm"] for r in again] == [r["w_mm"] for r in rows[::-1]]
+    other = make_params_profile("table2", {"modules": 2})
+    with pytest.raises(ParamError, match="modules"):
+        run(rev, other, folder, jobs=1, progress=False)

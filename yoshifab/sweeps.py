@@ -10,7 +10,11 @@ whole build, optionally written to ``OUT/sweep-NAME/case-XXXX/``.
 
 Rows are appended, one JSON line each, to ``rows.jsonl`` as cases finish, so
 an interrupted sweep resumes where it stopped and a finished one re-runs
-nothing. The table (CSV and Parquet) and the charts are made from those rows.
+nothing. Each row carries its ``key``, a hash of the whole case (the base
+profile with the case's overrides, and the depth), and ``sweep.json`` beside
+the rows holds the sweep's definition: a resume into a folder whose sweep
+was another one is refused, and a row is only ever taken for the very case
+it was computed for. The table (CSV and Parquet) and the charts are made from those rows.
 Cases run in worker processes (``concurrent.futures``) or on Dask
 distributed (a ``LocalCluster`` or a scheduler address).
 """
@@ -18,6 +22,7 @@ distributed (a ``LocalCluster`` or a scheduler address).
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import itertools
 import json
@@ -37,7 +42,7 @@ from .errors import ParamError
 from .params import ALIASES, GOLDEN_BETA_DEG, Params, _set, load_profile, load_toml, make_params
 
 #: Columns every row has, in this order (parameters follow).
-METRICS = ("case", "status", "reasons", "w_mm", "folded_height_mm", "stroke_3_modules_mm", "tilt_deg",
+METRICS = ("case", "key", "status", "reasons", "w_mm", "folded_height_per_module_mm", "folded_length_mm", "stroke_3_modules_mm", "tilt_deg",
            "mass_tpu_g", "mass_nylon_g", "sheet_x_mm", "sheet_y_mm", "fits_bed", "triangles", "seconds")
 PARAMS = tuple(f for f in Params.__dataclass_fields__ if f not in ("printer", "tpu", "nylon"))
 TIMING = ("seconds",)
@@ -110,16 +115,17 @@ def _kinematics(p: Params) -> dict:
     tilt = None
     if p.n == 3 and p.beta_deg >= GOLDEN_BETA_DEG:
         tilt = math.degrees(one_popout(p.beta_deg)["gamma"])
-    return {"folded_height_mm": fold.height_over_L * p.length_mm,
+    return {"folded_height_per_module_mm": fold.height_over_L * p.length_mm,
+            "folded_length_mm": p.modules * fold.height_over_L * p.length_mm,
             "stroke_3_modules_mm": 3 * p.length_mm * (tan_b - fold.height_over_L), "tilt_deg": tilt}
 
 
 def run_case(job: tuple) -> dict:
-    """One row. ``job`` is (index, overrides, profile mapping, metrics_only, write_dir or None)."""
-    index, overrides, merged, metrics_only, write_dir = job
+    """One row. ``job`` is (index, key, overrides, profile mapping, metrics_only, write_dir or None)."""
+    index, key, overrides, merged, metrics_only, write_dir = job
     t = time.perf_counter()
     row: dict[str, Any] = {k: None for k in METRICS}
-    row.update({"case": index, **{k: overrides.get(k) for k in PARAMS}})
+    row.update({"case": index, "key": key, **{k: overrides.get(k) for k in PARAMS}})
     try:
         p = make_params(merged, overrides)
         row.update({k: v for k, v in asdict(p).items() if k in PARAMS})
@@ -176,8 +182,72 @@ def _full(p: Params, write_dir, index: int) -> dict:
 
 # ----- running -----
 
-def _done(rows_path: Path) -> dict[int, dict]:
-    """Rows already finished (a torn last line from a kill is ignored)."""
+def _canonical(value: Any) -> str:
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), default=str)
+
+
+def case_key(merged: dict, overrides: dict, metrics_only: bool) -> str:
+    """A hash of everything a row depends on: the base profile with the case's
+    overrides applied, and whether it is a metrics-only or a full case."""
+    m = {"design": dict(merged.get("design", {})), "printer": dict(merged.get("printer", {})),
+         "materials": {k: dict(v) for k, v in merged.get("materials", {}).items()}}
+    for k, v in overrides.items():
+        try:
+            _set(m, k, v)
+        except ParamError:  # an unknown key is the case's own error; keep it in the hash as given
+            m.setdefault("unknown", {})[k] = v
+    blob = _canonical({"case": m, "metrics_only": bool(metrics_only)})
+    return hashlib.sha256(blob.encode()).hexdigest()[:20]
+
+
+def definition(cases: list[dict], merged: dict, metrics_only: bool, write: bool) -> dict:
+    """What a sweep is, as stored in ``sweep.json`` (JSON-ready, canonical)."""
+    return json.loads(_canonical({"base": merged, "cases": cases, "metrics_only": bool(metrics_only),
+                                  "write": bool(write)}))
+
+
+def _difference(old: dict, new: dict) -> str:
+    """The first thing two sweep definitions disagree on, in words."""
+    for key in ("metrics_only", "write"):
+        if old.get(key) != new.get(key):
+            return f"{key} was {old.get(key)}, now {new.get(key)}"
+    if old.get("base") != new.get("base"):
+        for table in sorted(set(old.get("base", {})) | set(new.get("base", {}))):
+            a, b = old.get("base", {}).get(table, {}), new.get("base", {}).get(table, {})
+            for k in sorted(set(a) | set(b)):
+                if a.get(k) != b.get(k):
+                    return f"the base {table}.{k} was {a.get(k)!r}, now {b.get(k)!r}"
+        return "the base profile differs"
+    a, b = old.get("cases", []), new.get("cases", [])
+    for i, (x, y) in enumerate(zip(a, b)):
+        if x != y:
+            return f"case {i} was {x}, now {y}"
+    return f"it had {len(a)} cases, now {len(b)}"
+
+
+def _check_definition(folder: Path, want: dict) -> None:
+    """Store the sweep's definition, or refuse a folder that holds another sweep."""
+    from .export.write import write_atomic
+
+    path, rows = folder / "sweep.json", folder / "rows.jsonl"
+    if path.exists():
+        try:
+            have = json.loads(path.read_text())
+        except (OSError, ValueError):
+            have = None
+        if have != want:
+            why = _difference(have, want) if isinstance(have, dict) else "its sweep.json is unreadable"
+            raise ParamError("resume", f"{folder} holds another sweep ({why})",
+                             "drop --resume to start it over, or give a new --name")
+        return
+    if rows.exists() and rows.stat().st_size:
+        raise ParamError("resume", f"{folder} has rows but no sweep.json, so what they are of is unknown",
+                         "drop --resume to start it over, or give a new --name")
+    write_atomic(path, (json.dumps(want, indent=1, sort_keys=True) + "\n").encode())
+
+
+def _done(rows_path: Path) -> dict[str, dict]:
+    """Rows already finished, by case key (a torn last line from a kill is ignored)."""
     out = {}
     if rows_path.exists():
         for line in rows_path.read_text().splitlines():
@@ -185,7 +255,8 @@ def _done(rows_path: Path) -> dict[int, dict]:
                 row = json.loads(line)
             except json.JSONDecodeError:
                 continue
-            out[row["case"]] = row
+            if isinstance(row, dict) and isinstance(row.get("key"), str):
+                out[row["key"]] = row
     return out
 
 
@@ -215,16 +286,28 @@ def run(cases: list[dict], merged: dict, folder: Path, metrics_only: bool = True
         progress: bool = True, stop_after: int | None = None) -> list[dict]:
     """Run every case not yet in ``folder/rows.jsonl``; return all rows by case.
 
+    Rows are matched to cases by their key (:func:`case_key`), never by
+    position; a folder that holds another sweep (``sweep.json``) is refused.
+
     Args:
         stop_after: stop once this many new rows are in (tests use it to
             interrupt a sweep as a kill would).
+
+    Raises:
+        ParamError: ``folder`` holds the rows of a different sweep.
     """
     jobs = jobs or os.cpu_count() or 1
+    want = definition(cases, merged, metrics_only, write)
+    keys = [case_key(merged, c, metrics_only) for c in cases]
+    if folder.exists():
+        _check_definition(folder, want)  # before any worker starts: a refused resume costs nothing
     pool, cluster = _executor("serial" if jobs == 1 and executor == "process" else executor, jobs, scheduler)
     folder.mkdir(parents=True, exist_ok=True)  # only once the executor exists: a refused run writes nothing
+    _check_definition(folder, want)
     rows_path = folder / "rows.jsonl"
     done = _done(rows_path)
-    todo = [(i, c, merged, metrics_only, (folder if write else None)) for i, c in enumerate(cases) if i not in done]
+    todo = [(i, keys[i], c, merged, metrics_only, (folder if write else None))
+            for i, c in enumerate(cases) if keys[i] not in done]
     new = 0
     bar = _progress(len(cases), len(done)) if progress else None
     try:
@@ -234,7 +317,7 @@ def run(cases: list[dict], merged: dict, folder: Path, metrics_only: bool = True
             for row in _results(pool, todo):
                 out.write(json.dumps(row, sort_keys=True) + "\n")  # one line, one write: a kill tears at most it
                 out.flush()
-                done[row["case"]] = row
+                done[row["key"]] = row
                 new += 1
                 if bar:
                     bar[0].advance(bar[1])
@@ -247,7 +330,7 @@ def run(cases: list[dict], merged: dict, folder: Path, metrics_only: bool = True
             (pool.close() if hasattr(pool, "gather") else pool.shutdown(cancel_futures=True))
         if cluster is not None:
             cluster.close()
-    return [done[i] for i in sorted(done)]
+    return [{**done[k], "case": i} for i, k in enumerate(keys) if k in done]
 
 
 def _results(pool, todo):
@@ -319,7 +402,7 @@ def charts(rows: list[dict], varied: list[str]) -> dict[str, bytes]:
     import matplotlib.pyplot as plt
 
     out = {}
-    metrics = ("w_mm", "folded_height_mm", "stroke_3_modules_mm", "tilt_deg", "mass_tpu_g", "mass_nylon_g")
+    metrics = ("w_mm", "folded_height_per_module_mm", "stroke_3_modules_mm", "tilt_deg", "mass_tpu_g", "mass_nylon_g")
     ok = [r for r in rows if r["status"] in ("pass", "warn", "fail")]
     for key in varied:
         fig, axes = plt.subplots(2, 3, figsize=(12, 6.5), dpi=100)
