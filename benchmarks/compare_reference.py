@@ -2,7 +2,7 @@
 
     python benchmarks/compare_reference.py [--beta golden] [--chord-tol 0.01]
 
-Sections the written STLs and ../shared/reference/Assem_N3.3MF at mid-height
+Sections the written STLs and tests/data/reference/Assem_N3.3MF at mid-height
 of each layer (as tests/test_reference.py does) and prints the area of their
 symmetric difference per region, and the worst facet's Hausdorff distance.
 """

@@ -1,6 +1,8 @@
 """The authors' print file, read with trimesh and sectioned into plan regions.
 
-``../shared/reference/Assem_N3.3MF`` has no materials; its parts are named.
+``tests/data/reference/Assem_N3.3MF`` (a copy of ``../shared/reference/``,
+carried with its MIT notice so that a fresh clone runs these tests) has no
+materials; its parts are named.
 Its thickness axis is y; it is turned onto our frame by the proper rotation
 (x, y, z) -> (x, -z, y), then translated so its nylon centroid meets ours.
 """
@@ -13,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-REFERENCE = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "Assem_N3.3MF"
+REFERENCE = Path(__file__).resolve().parent / "data" / "reference" / "Assem_N3.3MF"
 
 # (x, y, z) -> (x, -z, y): the file's +y (up through the layers) becomes our +z.
 _TURN = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]], float)

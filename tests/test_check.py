@@ -95,18 +95,71 @@ def test_layer_that_is_not_a_whole_number_of_layers(tmp_path):
     assert runner.invoke(app, ["check", *map(str, paths)]).exit_code == 1
 
 
-@pytest.mark.skipif(not REFERENCE.exists(), reason="../shared/reference not present")
-def test_the_authors_file_report_is_stable():
+def _reference_counts(path):
+    """Bodies and unused vertices of a 3MF, read here with zipfile + lxml (not
+    the checker's reader): every mesh object once per build item or component
+    that places it; a vertex is unused when no triangle of its object names it."""
+    import zipfile
+
+    from lxml import etree
+
+    root = etree.fromstring(zipfile.ZipFile(path).read("3D/3dmodel.model"))
+    ns = {"m": root.nsmap[None]}
+    objects = {o.get("id"): o for o in root.iterfind("m:resources/m:object", ns)}
+
+    def placed(oid):
+        comps = objects[oid].findall("m:components/m:component", ns)
+        if not comps:
+            yield oid
+        for c in comps:
+            yield from placed(c.get("objectid"))
+
+    bodies = [oid for item in root.iterfind("m:build/m:item", ns) for oid in placed(item.get("objectid"))]
+    unused = 0
+    for oid in bodies:
+        mesh = objects[oid].find("m:mesh", ns)
+        n = len(mesh.findall("m:vertices/m:vertex", ns))
+        used = {int(t.get(k)) for t in mesh.iterfind("m:triangles/m:triangle", ns) for k in ("v1", "v2", "v3")}
+        unused += n - len(used)
+    return len(bodies), unused
+
+
+def _corners(ring, turn_deg=1.0):
+    """Corners of a ring: points where it turns by more than ``turn_deg``."""
+    c = np.asarray(ring.exterior.coords)[:-1]
+    a, b = c - np.roll(c, 1, 0), np.roll(c, -1, 0) - c
+    turn = np.degrees(np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(1))))
+    return int(np.count_nonzero(turn > turn_deg))
+
+
+def test_the_authors_file_report_matches_its_own_geometry():
+    """`check` on the authors' file, against figures derived here from the file itself."""
+    import shapely
+
+    from reference import load_parts, on_bed
+    from sections import interior_rings, section
+
     r = runner.invoke(app, ["check", str(REFERENCE), "--up", "y", "--json"])
     assert r.exit_code == 0
     report = json.loads(r.stdout)
+    bodies, unused = _reference_counts(REFERENCE)
     assert report["verdict"] == "info" and report["materials"] == []
-    assert len(report["bodies"]) == 73 and all(b["status"] == "NoError" for b in report["bodies"])
-    z = np.array(report["levels_mm"]) - report["levels_mm"][0]
-    assert np.allclose(z, [0, 0.2, 0.4, 1.0, 1.2], atol=1e-5)
-    assert sum(b["unused_vertices"] for b in report["bodies"]) == 170  # the duplicated apexes, unused
-    assert [(lay["holes"], lay["hole_segments"]) for lay in report["layers"][:2]] == [(30, 37), (30, 37)]
-    assert report["layers"][1]["unsupported_mm2"] == pytest.approx(856.7, abs=0.1)  # the seam overhang
+    assert len(report["bodies"]) == bodies and all(b["status"] == "NoError" for b in report["bodies"])
+    assert sum(b["unused_vertices"] for b in report["bodies"]) == unused
+
+    parts = on_bed(load_parts())
+    every = [m for ms in parts.values() for m in ms]
+    zs = np.unique(np.concatenate([m.vertices[:, 2] for m in every]))
+    levels = [float(z) for i, z in enumerate(zs) if i == 0 or z - zs[i - 1] > 1e-3]  # CAD round-off merged
+    assert np.allclose(np.array(report["levels_mm"]) - report["levels_mm"][0], levels, atol=1e-5)
+    mids = [(a + b) / 2 for a, b in zip(levels, levels[1:])]
+    base = section(parts["base+walls"], mids[0])
+    holes = interior_rings(base)
+    corners = {_corners(h) for h in holes}
+    assert [(lay["holes"], lay["hole_segments"]) for lay in report["layers"][:1]] == [(len(holes), max(corners))]
+    # Unsupported: what the second layer holds that nothing below it does (the seam overhang).
+    below, above = section(every, mids[0]), section(every, mids[1])
+    assert report["layers"][1]["unsupported_mm2"] == pytest.approx(shapely.difference(above, below).area, rel=1e-3)
     assert all(lay["overlap_mm2"] < 1e-6 for lay in report["layers"])
     checks = {f["check"] for f in report["findings"]}
     assert {"file.materials", "mesh.vertices", "printability.unsupported"} <= checks

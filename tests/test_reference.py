@@ -1,7 +1,11 @@
 """The default build against the authors' own print file (regression).
 
 Both are sectioned at mid-height of each layer: ours from the STL files as
-written, theirs from ``../shared/reference/Assem_N3.3MF`` read with trimesh.
+written, theirs from ``tests/data/reference/Assem_N3.3MF`` read with trimesh.
+
+Tolerances are a few times what we measure (``benchmarks/compare_reference.py``),
+so that a rule dropped from the construction (say, walls no longer cut back
+from the horizontal channels) fails here.
 """
 
 import numpy as np
@@ -14,7 +18,13 @@ from sections import circle_fit, interior_rings, read_stl, section
 
 from yoshifab import build, default_params, write
 
-pytestmark = pytest.mark.skipif(not REFERENCE.exists(), reason="../shared/reference not present")
+assert REFERENCE.exists(), f"{REFERENCE} is part of the repository"
+
+#: Symmetric difference allowed per region, % of the region: about 3x what the
+#: default build measures against the file (base 0.0038, walls 0.0088, top
+#: 0.0008, nylon 0.0007, overhang 0.0009, channels 0.021, outline 0.0007).
+TOLERANCE_PCT = {"base": 0.015, "walls": 0.03, "top": 0.003, "nylon": 0.003, "overhang": 0.003,
+                 "channels": 0.07, "outline": 0.003}
 
 # Mid-heights of the layers: base, walls (nylon level), cover; overhang step.
 Z_BASE, Z_MID, Z_TOP, Z_STEP = 0.2, 0.7, 1.1, 0.3
@@ -67,17 +77,17 @@ def test_layer_matches_reference(pair, layer):
     else:
         a, b = ref[layer], ours[layer]
     assert a.area > 0
-    assert a.symmetric_difference(b).area <= 0.005 * a.area
+    assert 100 * a.symmetric_difference(b).area / a.area <= TOLERANCE_PCT[layer]
 
 
-def test_every_facet_within_0_01mm(pair):
+def test_every_facet_within_0_001mm(pair):
     ref, ours = pair
     mine = list(shapely.get_parts(ours["nylon"]))
     theirs = list(shapely.get_parts(ref["nylon"]))
     assert len(mine) == len(theirs) == 36
     for facet in theirs:
         match = min(mine, key=lambda g: g.centroid.distance(facet.centroid))
-        assert shapely.hausdorff_distance(facet, match) <= 0.01
+        assert shapely.hausdorff_distance(facet, match) <= 0.001  # measured: 0.00006 mm
 
 
 def test_holes_match_reference(pair):
@@ -92,14 +102,15 @@ def test_holes_match_reference(pair):
 
 
 def test_hole_regions_match_at_the_files_resolution(theirs, tmp_path):
-    """At the reference's own tessellation level the hole regions agree to 0.5 %.
+    """Near the reference's own tessellation the hole regions agree to 0.75 %
+    (measured 0.25 %).
 
     The default 0.01 mm chord tolerance makes 16- and 20-gons, 1.5 % smaller
-    in area than the file's 36-gons; this build differs only in that.
+    in area than the file's 37-cornered polygons; this build differs only in that.
     """
     files = {p.name: p for p in write(build(default_params(chord_tol_mm=0.002)), tmp_path)}
     ours = _ours(files)
     ref = _aligned(theirs, ours)
     a = shapely.union_all(interior_rings(ref["base"]))
     b = shapely.union_all(interior_rings(ours["base"]))
-    assert a.symmetric_difference(b).area <= 0.005 * a.area
+    assert a.symmetric_difference(b).area <= 0.0075 * a.area
