@@ -15,6 +15,8 @@ from sections import read_stl
 
 from yoshifab import ParamError, build, default_params, write
 
+from oracle import predicted_refusal
+
 GRID = list(itertools.product(
     [3, 4, 6],                          # n
     [31.72, 33.0, 36.0, 40.0, 44.0],    # beta_deg
@@ -29,12 +31,17 @@ SLOW = random.Random(7).sample(GRID, _BOUND) if 0 < _BOUND < len(GRID) else GRID
 
 def _case(n, beta, length, modules, gaps, tmp_path):
     d1, d2, d3 = gaps
+    design = dict(n=n, beta_deg=beta, length_mm=length, modules=modules, d1_mm=d1, d2_mm=d2, d3_mm=d3,
+                  r1_mm=1.5, r2_mm=1.0)
+    predicted = predicted_refusal(design)
     try:
-        p = default_params(n=n, beta=beta, length=length, modules=modules, d1=d1, d2=d2, d3=d3)
+        p = default_params(**design)
         b = build(p)
     except ParamError as exc:
         assert exc.name and "fix:" in str(exc)
+        assert predicted is not None, f"refused for {exc.name}, no stated bound says so: {exc}"
         return
+    assert predicted is None, f"built, but {predicted} breaks a stated bound"
     assert b.ok, [f for f in b.findings if f.severity.value == "fail"]
     files = write(b, tmp_path)
     for f in files:

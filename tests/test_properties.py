@@ -1,5 +1,6 @@
-"""Property-based: every design build accepts is valid; every one it refuses
-is refused by name. Bounded here; ``YOSHIFAB_HYPOTHESIS_EXAMPLES`` raises it
+"""Property-based: the build refuses exactly the designs the stated bounds
+refuse (predicted on their own in ``oracle.py``), by the predicted name; every
+design it accepts is valid. Bounded here; ``YOSHIFAB_HYPOTHESIS_EXAMPLES`` raises it
 (the slow, nightly-style run: ``pytest -m slow``)."""
 
 import math
@@ -14,6 +15,8 @@ from hypothesis import strategies as st
 from yoshifab import ParamError, build, default_params
 from yoshifab.export.stl import read_stl
 from yoshifab.params import ALIASES, Params
+
+from oracle import near_a_bound, predicted_refusal
 
 KEYS = {f for f in Params.__dataclass_fields__} | set(ALIASES) | {"extruder", "seam_overlap_mm"}
 tenths = st.integers(1, 10).map(lambda k: k / 10)
@@ -32,12 +35,15 @@ design = st.fixed_dictionaries({
 
 
 def _check(overrides):
+    predicted = predicted_refusal(overrides)
     try:
         b = build(default_params(**overrides))
     except ParamError as exc:
         assert exc.name.split(".")[-1] in KEYS, exc.name
         assert "fix:" in str(exc)
+        assert predicted is not None or near_a_bound(overrides), f"refused for {exc.name}, no bound says so: {exc}"
         return "refused"
+    assert predicted is None or near_a_bound(overrides), f"built, but {predicted} breaks a stated bound"
     assert b.ok, [f for f in b.findings if f.severity.value == "fail"]
     p = b.params
     for k in ("tpu", "nylon"):

@@ -22,7 +22,7 @@ from shapely.geometry import LineString, Polygon, box
 from .checks import Finding, Severity
 from .params import Params
 from .pattern import Pattern
-from .regions import offset_convex
+from .regions import facet_walls, offset_convex
 
 _FAR = 1e6
 
@@ -43,15 +43,9 @@ def plan_metrics(p: Params, module: Pattern, pat: Pattern) -> dict:
     over = sum(Polygon(offset_convex(module.facets[i], -p.seam_clearance_mm)).intersection(left).area for i in seam)
     seam_right = sum(Polygon(module.facets[i]).intersection(right).area for i in seam)
     nylon = (len(module.facets) - len(seam)) * facet + seam_right + over
-    # Walls, facet by facet (and the seam facets' pocket on the far edge).
-    lines = np.concatenate([[0.0], module.groove_lines, [H1]])
-    bands = shapely.union_all([box(-_FAR, y - p.d2_mm / 2, _FAR, y + p.d2_mm / 2) for y in lines])
-    strip = box(0.0, 0.0, C, H1)
-    walls = 0.0
-    tris = list(module.facets) + [module.facets[i] + (C, 0.0) for i in seam]
-    for t in tris:
-        ring = Polygon(offset_convex(t, p.d3_mm)).difference(Polygon(t))
-        walls += ring.difference(bands).intersection(strip).area
+    # Walls, facet by facet (and the seam facets' pocket on the far edge):
+    # the build's own construction, summed instead of united.
+    walls = float(np.sum(shapely.area(facet_walls(p, module))))
     # Base: the strip, the seam fingers, less the holes.
     fingers = 0.0
     for i in seam:

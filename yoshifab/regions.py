@@ -86,6 +86,33 @@ def offset_convex(poly: np.ndarray, d: float) -> np.ndarray:
     return poly + d * (n_prev + nrm) / (1 + np.sum(n_prev * nrm, axis=1, keepdims=True))
 
 
+def wall_facets(pat: Pattern) -> np.ndarray:
+    """The triangles that get walls: every facet, and the seam facets again at
+    their wrapped place on the far edge (the pocket their overhang lands in)."""
+    seam = pat.facets[np.flatnonzero(pat.seam)] + (pat.circumference, 0.0)
+    return np.concatenate([pat.facets, seam])
+
+
+def facet_walls(p: Params, pat: Pattern) -> np.ndarray:
+    """Each facet's TPU wall, one polygon per :func:`wall_facets` triangle.
+
+    A wall is the facet's exact mitred offset by ``d3`` less every facet (a
+    sharp facet's mitre can reach past the channel into its neighbour), cut
+    back from the horizontal channels (bands ``d2`` wide about every groove
+    line; the sheet's lower and upper edges count as half grooves), inside the
+    strip ``[0, C] x [0, H]``. Neighbouring walls are apart where a channel d1
+    or d2 lies between them, so the sheet's walls are the union of these
+    pieces and (but where two mitre tips meet) their area the sum: the build
+    (:func:`plan`) takes the union, a metrics-only sweep (``metrics.py``) the sum.
+    """
+    tris = wall_facets(pat)
+    outer = shapely.polygons([offset_convex(t, p.d3_mm) for t in tris])
+    rings = shapely.difference(outer, shapely.union_all(shapely.polygons(tris)))
+    lines = np.concatenate([[0.0], pat.groove_lines, [pat.height]])
+    bands = shapely.union_all([box(-_FAR, y - p.d2_mm / 2, _FAR, y + p.d2_mm / 2) for y in lines])
+    return shapely.intersection(shapely.difference(rings, bands), box(0.0, 0.0, pat.circumference, pat.height))
+
+
 def circle(x: float, y: float, diameter: float, chord_tol: float) -> Polygon:
     """An inscribed regular polygon whose chords are within ``chord_tol`` of the circle.
 
@@ -125,18 +152,7 @@ def _tile(p: Params, pat: Pattern) -> dict[str, shapely.Geometry]:
     seam_idx = np.flatnonzero(pat.seam)
     seam_tris = {int(i): tris[i] for i in seam_idx}
 
-    # Walls: each facet's mitred offset minus the facets, cut back from the
-    # horizontal channels, inside the strip. The seam facets also get walls at
-    # their wrapped place on the far edge: the pocket their overhang lands in.
-    strip = box(0.0, 0.0, C, H)
-    outer = [Polygon(offset_convex(t, p.d3_mm)) for t in pat.facets]
-    outer += [shapely.affinity.translate(outer[i], C) for i in seam_idx]
-    # The sheet's lower and upper edges are half grooves: cut there too.
-    lines = np.concatenate([[0.0], pat.groove_lines, [H]])
-    bands = [box(-_FAR, y - p.d2_mm / 2, _FAR, y + p.d2_mm / 2) for y in lines]
-    facet_union = shapely.union_all(tris + [shapely.affinity.translate(seam_tris[i], C) for i in seam_idx])
-    walls = shapely.union_all(outer).difference(facet_union)
-    walls = walls.difference(shapely.union_all(bands)).intersection(strip)
+    walls = shapely.union_all(facet_walls(p, pat))
 
     holes = [circle(x, y, d, p.chord_tol_mm) for x, y, d in np.vstack([pat.holes, pat.edge_holes])]
     hole_union = shapely.union_all(holes)
@@ -158,7 +174,7 @@ def _tile(p: Params, pat: Pattern) -> dict[str, shapely.Geometry]:
     cover = _snap(shapely.union_all(tris))
     outline = _snap(_outline(p, pat))
     return {
-        "strip": strip, "walls_full": walls_full, "walls": _snap(walls.difference(hole_union)),
+        "strip": box(0.0, 0.0, C, H), "walls_full": walls_full, "walls": _snap(walls.difference(hole_union)),
         "nylon": _snap(shapely.union_all(facets)), "overhang": _snap(shapely.union_all(over)),
         "cover": cover, "top": _snap(shapely.union(walls.difference(hole_union), cover)),
         "base": _snap(outline.difference(hole_union)), "outline": outline,
