@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -61,7 +62,7 @@ def test_bad_input_exit_2_names_parameter_and_writes_nothing(tmp_path, args, par
 def test_non_metastable_on_request(tmp_path):
     result, out = run(tmp_path, "--beta", "31.5", "--allow-non-metastable")
     assert result.exit_code == 0, result.output
-    report = json.loads((out / "yoshimura-n3-b31.5-L50-m3" / "report.json").read_text())
+    report = json.loads((out / "yoshimura-n3-b31_5-L50-m3" / "report.json").read_text())
     assert any(f["check"] == "design.metastable" and f["severity"] == "warn" for f in report["findings"])
 
 
@@ -103,9 +104,9 @@ def test_failed_build_removes_stale_stls(tmp_path):
 def test_default_build_writes_the_files(tmp_path):
     result, out = run(tmp_path, "--beta", "31.72")
     assert result.exit_code == 0, result.output
-    folder = out / "yoshimura-n3-b31.72-L50-m3"
+    folder = out / "yoshimura-n3-b31_72-L50-m3"
     names = sorted(p.name for p in folder.iterdir())
-    stem = "yoshimura-n3-b31.72-L50-m3"
+    stem = "yoshimura-n3-b31_72-L50-m3"
     assert names == sorted(["report.json", f"{stem}.3mf", f"{stem}-nylon.stl", f"{stem}-tpu.stl",
                             f"{stem}-pattern.svg", f"{stem}.fold"])
     report = json.loads((folder / "report.json").read_text())
@@ -160,3 +161,19 @@ def test_3mf_flavour_flag(tmp_path):
     bad, out2 = run(tmp_path / "b", "--3mf-flavor", "slic3r")
     assert bad.exit_code == 2 and "3mf-flavor" in bad.stderr and "prusa, cura, bambu" in bad.stderr
     assert not out2.exists()
+
+
+def test_report_says_what_each_length_is_of(default_build):
+    """Per module, and the boom's folded (000) and deployed (111) lengths, held to
+    the rigid-facet boom (an independent solve of every facet's vertices)."""
+    from yoshifab.kinematics.module import boom
+
+    d, p = default_build.report["derived"], default_build.params
+    assert "folded_height_mm" not in d
+    nodes = {s: boom(p.beta_deg, [s] * p.modules, p.length_mm) for s in ("000", "111")}
+    top = {s: float(np.max(np.asarray(n[0] if isinstance(n, tuple) else n)[..., 2])) for s, n in nodes.items()}
+    assert d["folded_length_mm"] == pytest.approx(top["000"], rel=1e-9)
+    assert d["folded_length_mm"] == pytest.approx(33.08, abs=0.01)  # the issue's figure, 3 modules
+    assert d["folded_height_per_module_mm"] == pytest.approx(top["000"] / p.modules, rel=1e-9)
+    assert d["deployed_length_mm"] == pytest.approx(top["111"], rel=1e-9)
+    assert "." not in default_build.name  # a slicer takes what follows a dot for an extension

@@ -94,7 +94,10 @@ def _summary(result, paths) -> None:
     table.add_column("value", justify="right")
     table.add_row("facets / relief holes", f"{d['facets']} / {d['relief_holes']}")
     table.add_row("sheet, mm", " x ".join(f"{v:.2f}" for v in d["sheet_size_mm"]))
-    table.add_row("folded height, mm", f"{d['folded_height_mm']:.3f}")
+    table.add_row("folded height per module, mm", f"{d['folded_height_per_module_mm']:.3f}")
+    table.add_row(f"boom length folded (000) / deployed (111), {result.params.modules} modules, mm",
+                  f"{d['folded_length_mm']:.2f} / " + ("-" if d["deployed_length_mm"] is None
+                                                       else f"{d['deployed_length_mm']:.2f}"))
     for k in ("tpu", "nylon"):
         table.add_row(f"{k}: volume mm^3 / mass g / triangles",
                       f"{d['volume_mm3'][k]:.1f} / {d['mass_g'][k]:.2f} / {d['triangles'][k]}")

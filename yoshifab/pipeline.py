@@ -39,7 +39,7 @@ class Build:
 
     Attributes:
         params: the validated design.
-        name: the output name (``yoshimura-n3-b31.7175-L50-m3``).
+        name: the output name (``yoshimura-n3-b31_7175-L50-m3``).
         pattern, regions, solids: the pipeline's stages.
         files: file name -> bytes of every output but the report: the 3MF,
             one binary STL per material, the SVG pattern and the FOLD file.
@@ -63,8 +63,14 @@ class Build:
 
 
 def design_name(p: Params) -> str:
-    beta = f"{p.beta_deg:.4f}".rstrip("0").rstrip(".")
-    return f"yoshimura-n{p.n}-b{beta}-L{p.length_mm:g}-m{p.modules}"
+    """``yoshimura-n3-b31_7175-L50-m3``: no dots, since slicers take the text
+    after a dot for an extension (PrusaSlicer names the G-code of
+    ``...-b31.7175-...`` ``...-b31.gcode``, and builds of other betas would
+    overwrite it)."""
+    def num(v: float, fmt: str) -> str:
+        return format(v, fmt).rstrip("0").rstrip(".").replace(".", "_") if "." in format(v, fmt) else format(v, fmt)
+
+    return f"yoshimura-n{p.n}-b{num(p.beta_deg, '.4f')}-L{num(p.length_mm, 'g')}-m{p.modules}"
 
 
 def _exact_tpu_volume(p: Params, pat: Pattern, r: Regions) -> tuple[float, float]:
@@ -127,7 +133,7 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
     name = name or design_name(p)
     stl = {f"{name}-{k}.stl": stl_bytes(s) for k, s in solids.items()}
     clock.lap("stl")
-    findings, volumes = _validate(p, pat, reg, solids, {k: stl[f"{name}-{k}.stl"] for k in solids})
+    findings, volumes = validate(p, pat, reg, solids, {k: stl[f"{name}-{k}.stl"] for k in solids})
     clock.lap("checks")
     report = {
         "yoshifab": __version__,
@@ -149,7 +155,7 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
     return replace(draft, files=files, report={**report, "outputs": outputs, "timings_s": clock.timings})
 
 
-def _validate(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], stl: dict[str, bytes]):
+def validate(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], stl: dict[str, bytes]):
     """Every check of SPEC section 4: on the plan, then on the solids as read
     back from their STL bytes. The findings and the read-back volumes."""
     findings: list[Finding] = []
@@ -239,8 +245,10 @@ def _derived(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], vo
         "edge_notches": int(len(pat.edge_holes)), "hole_pair_spacing_mm": 2 * pat.hole_offset,
         "hole_segments": {"r1": segments_for(p.r1_mm, p.chord_tol_mm), "r2": segments_for(p.r2_mm, p.chord_tol_mm)},
         "folded_theta_deg": math.degrees(fold.theta_rad),
-        "folded_height_mm": fold.height_over_L * p.length_mm,
-        "folded_height_over_L": fold.height_over_L,
+        "folded_height_per_module_mm": fold.height_over_L * p.length_mm,
+        "folded_height_per_module_over_L": fold.height_over_L,
+        "folded_length_mm": p.modules * fold.height_over_L * p.length_mm,
+        "deployed_length_mm": deployed_length_mm(p),
         "plan_area_mm2": {"base": reg.base.area, "walls": reg.walls.area, "nylon": reg.nylon.area,
                           "overhang": reg.overhang.area, "cover": reg.cover.area},
         "volume_mm3": volumes,
@@ -248,6 +256,17 @@ def _derived(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], vo
         "triangles": {k: int(len(s.triangles)) for k, s in solids.items()},
         "fold_clearance": _clearance_table(p),
     }
+
+
+def deployed_length_mm(p: Params) -> float | None:
+    """The boom's length with every module in state 111 (all rhombi popped out,
+    straight): ``modules x d111 x L`` from Table 1. Only where the pop-out
+    model holds (n = 3, beta at or above the Golden Ratio bound)."""
+    if p.n != 3 or p.beta_deg < GOLDEN_BETA_DEG:
+        return None
+    from .kinematics import table1
+
+    return p.modules * table1(p.beta_deg)["111"].d_over_L * p.length_mm
 
 
 def _clearance_table(p: Params) -> dict | None:
