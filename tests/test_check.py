@@ -38,7 +38,8 @@ def sheet(tmp_path_factory):
 
 
 def test_good_build_passes_as_3mf_and_as_stls(default_files):
-    for paths in ([p for n, p in default_files.items() if n.endswith(".3mf")],
+    for paths in ([p for n, p in default_files.items() if n.endswith(".3mf") and not n.endswith("-cura.3mf")],
+                  [p for n, p in default_files.items() if n.endswith("-cura.3mf")],
                   [p for n, p in default_files.items() if n.endswith(".stl")]):
         r = runner.invoke(app, ["check", *map(str, paths), "--json"])
         assert r.exit_code == 0, r.output

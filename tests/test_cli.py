@@ -107,11 +107,13 @@ def test_default_build_writes_the_files(tmp_path):
     folder = out / "yoshimura-n3-b31_72-L50-m3"
     names = sorted(p.name for p in folder.iterdir())
     stem = "yoshimura-n3-b31_72-L50-m3"
-    assert names == sorted(["report.json", f"{stem}.3mf", f"{stem}-nylon.stl", f"{stem}-tpu.stl",
+    assert names == sorted(["report.json", f"{stem}.3mf", f"{stem}-cura.3mf", f"{stem}-nylon.stl", f"{stem}-tpu.stl",
                             f"{stem}-pattern.svg", f"{stem}.fold"])
     report = json.loads((folder / "report.json").read_text())
     assert report["params"]["beta_deg"] == 31.72
     assert report["outputs"]["files"] == names
+    assert report["outputs"]["3mf"] == {f"{stem}.3mf": "prusa", f"{stem}-cura.3mf": "cura"}
+    assert f"{stem}-cura.3mf -> Cura" in result.stdout and "Initial Layer Height" in result.stdout
     assert set(report["timings_s"]) == {"layout", "regions", "solids", "stl", "checks", "3mf", "pattern"}
 
 
@@ -134,7 +136,7 @@ def test_api_writes_nothing_until_asked(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
     assert b.regions.nylon.area > 0 and set(b.solids) == {"tpu", "nylon"}
     write(b, tmp_path / "o")
-    assert len(list((tmp_path / "o" / b.name).iterdir())) == 6
+    assert len(list((tmp_path / "o" / b.name).iterdir())) == 7
 
 
 def test_api_raises_param_error():
@@ -158,6 +160,7 @@ def test_3mf_flavour_flag(tmp_path):
 
     with zipfile.ZipFile(out / "c" / "c.3mf") as z:
         assert "cura:extruder_nr" in z.read("3D/3dmodel.model").decode()
+    assert not (out / "c" / "c-cura.3mf").exists()  # a flavour asked for is the only one written
     bad, out2 = run(tmp_path / "b", "--3mf-flavor", "slic3r")
     assert bad.exit_code == 2 and "3mf-flavor" in bad.stderr and "prusa, cura, bambu" in bad.stderr
     assert not out2.exists()

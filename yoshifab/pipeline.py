@@ -106,7 +106,19 @@ class _Clock:
         self._t = now
 
 
-def build(p: Params, name: str | None = None, method: str = "stack", flavor: str = "prusa") -> Build:
+#: What a default build writes: NAME.3mf for PrusaSlicer / Orca and NAME-cura.3mf for Cura
+#: (Cura reads the PrusaSlicer flavour as one mesh on extruder 0: all TPU).
+DEFAULT_FLAVORS = ("prusa", "cura")
+
+
+def threemf_names(name: str, flavor: str | None) -> dict[str, str]:
+    """File name -> 3MF flavour: both families by default, or just ``flavor`` as NAME.3mf."""
+    if flavor is None:
+        return {f"{name}.3mf": "prusa", f"{name}-cura.3mf": "cura"}
+    return {f"{name}.3mf": flavor}
+
+
+def build(p: Params, name: str | None = None, method: str = "stack", flavor: str | None = None) -> Build:
     """Build one design: regions, two solids, the bytes of every file, all checks.
 
     Args:
@@ -114,8 +126,9 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
         name: output name; default from the parameters.
         method: how solids are made, ``"stack"`` (direct faces, default) or
             ``"csg"`` (manifold3d union of extruded slabs); see bodies.py.
-        flavor: the 3MF's slicer flavour, ``prusa`` (also Orca), ``cura`` or
-            ``bambu``; see export/threemf.py.
+        flavor: ``None`` (default) writes ``NAME.3mf`` for PrusaSlicer / Orca
+            and ``NAME-cura.3mf`` for Cura; ``prusa``, ``cura`` or ``bambu``
+            writes only that flavour, as ``NAME.3mf``; see export/threemf.py.
 
     Raises:
         ParamError: a design bound is broken (before any solid is made).
@@ -146,12 +159,13 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
     draft = Build(p, name, pat, reg, solids, {}, tuple(findings), report)
     if not draft.ok:  # nothing but the report will be written
         return replace(draft, report={**report, "timings_s": clock.timings})
-    files = {f"{name}.3mf": threemf_bytes(draft, flavor), **stl}
+    files = {f: threemf_bytes(draft, fl) for f, fl in threemf_names(name, flavor).items()}
+    files.update(stl)
     clock.lap("3mf")
     files[f"{name}-pattern.svg"] = svg_bytes(draft)
     files[f"{name}.fold"] = fold_bytes(draft)
     clock.lap("pattern")
-    outputs = {"3mf_flavor": flavor, "files": sorted([*files, "report.json"])}
+    outputs = {"3mf": threemf_names(name, flavor), "files": sorted([*files, "report.json"])}
     return replace(draft, files=files, report={**report, "outputs": outputs, "timings_s": clock.timings})
 
 
@@ -300,7 +314,7 @@ def write(b: Build, out: Path | str = "out", preview: bool = False) -> list[Path
 
         extra[f"{b.name}-preview.png"] = preview_png(b)
     if not b.ok:
-        stale = (f"{b.name}.3mf", f"{b.name}-tpu.stl", f"{b.name}-nylon.stl", f"{b.name}-pattern.svg",
+        stale = (f"{b.name}.3mf", f"{b.name}-cura.3mf", f"{b.name}-tpu.stl", f"{b.name}-nylon.stl", f"{b.name}-pattern.svg",
                  f"{b.name}.fold", f"{b.name}-preview.png")
         return write_files(target, {"report.json": report}, stale=stale)
     return write_files(target, {**b.files, **extra, "report.json": report})
