@@ -45,7 +45,11 @@ def build(
     name: Annotated[Optional[str], typer.Option(help="output name (default: from the parameters)")] = None,
     allow_non_metastable: Annotated[bool, typer.Option(help="build a beta below the Golden Ratio bound")] = False,
     preview: Annotated[bool, typer.Option(help="also write NAME-preview.png (plan and 3-D view)")] = False,
-    flavor: Annotated[str, typer.Option("--3mf-flavor", help="3MF for prusa (also Orca), cura or bambu")] = "prusa",
+    slice_: Annotated[bool, typer.Option("--slice", help="then slice it with the slicers found (see yoshifab slice)")] = False,
+    keep_gcode: Annotated[bool, typer.Option(help="with --slice: keep each slicer's G-code beside the files")] = False,
+    flavor: Annotated[Optional[str], typer.Option("--3mf-flavor", help="write only this 3MF: prusa (also Orca), "
+                                                  "cura or bambu (default: NAME.3mf for PrusaSlicer and "
+                                                  "NAME-cura.3mf for Cura)")] = None,
 ) -> None:
     """Build the sheet into OUT/NAME/: NAME.3mf, NAME-tpu.stl, NAME-nylon.stl,
     NAME-pattern.svg, NAME.fold and report.json.
@@ -64,7 +68,7 @@ def build(
         overrides["allow_non_metastable"] = True
     from .export.threemf import FLAVORS
 
-    if flavor not in FLAVORS:
+    if flavor is not None and flavor not in FLAVORS:
         _fail_input(f"3mf-flavor: {flavor!r} is not a flavour; fix: use one of {', '.join(FLAVORS)}")
     if name is not None and (not name.strip() or "/" in name or name.startswith(".")):
         _fail_input(f"name: {name!r} is not a plain file name; fix: give e.g. --name my-boom")
@@ -81,6 +85,42 @@ def build(
     _summary(result, paths)
     if not result.ok:
         raise typer.Exit(1)
+    if slice_:
+        _slice(Path(out) / result.name, keep_gcode)
+
+
+def _slice(folder: Path, keep_gcode: bool) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    from .slicers import slice_folder
+
+    blocks = slice_folder(folder, keep_gcode)
+    console = Console()
+    table = Table(title=f"print estimates: {folder.name}")
+    for col in ("slicer", "time", "layers", "tool changes", "TPU mm / cm^3 / g", "nylon mm / cm^3 / g"):
+        table.add_column(col)
+    for key, b in blocks.items():
+        if "materials" not in b:
+            console.print(f"{key}: {b.get('skipped') or b.get('error')}", soft_wrap=True)
+            continue
+        m = b["materials"]
+        fmt = (lambda x: f"{x['filament_mm']:.0f} / {x['volume_mm3'] / 1000:.2f} / {x['mass_g']:.2f}")
+        table.add_row(b["slicer"], b["time"], str(b["layers"]), str(b["tool_changes"]), fmt(m["tpu"]), fmt(m["nylon"]))
+    console.print(table)
+    console.print(f"print blocks added to {folder / 'report.json'}")
+
+
+@app.command("slice")
+def slice_cmd(
+    folder: Annotated[Path, typer.Argument(help="a build's folder, OUT/NAME (holds report.json)")],
+    keep_gcode: Annotated[bool, typer.Option(help="keep each slicer's G-code beside the files")] = False,
+) -> None:
+    """Slice a build with PrusaSlicer and CuraEngine (those found) for the Ultimaker S5:
+    time, filament and mass per material, layers and tool changes, into report.json."""
+    if not (folder / "report.json").is_file():
+        _fail_input(f"folder: {folder} has no report.json; fix: give a folder yoshifab build wrote, e.g. out/NAME")
+    _slice(folder, keep_gcode)
 
 
 def _summary(result, paths) -> None:
@@ -108,6 +148,24 @@ def _summary(result, paths) -> None:
                           f"{f.check} {f.where}: {f.message}")
     for p in paths:
         console.print(f"wrote {p}")
+    if result.ok:
+        _which_slicer(console, result)
+
+
+_SLICER_OF = {
+    "prusa": "PrusaSlicer / OrcaSlicer: one object, TPU and nylon parts on extruders {tpu} and {nylon}",
+    "cura": "Cura: one group, TPU on extruder {tpu}, nylon on {nylon}; set Initial Layer Height to 0.1 or 0.2 mm "
+            "so the nylon starts where the file puts it (the S5's default 0.27 mm lifts it)",
+    "bambu": "Bambu Studio: one object, TPU and nylon parts on filaments {tpu} and {nylon}",
+}
+
+
+def _which_slicer(console, result) -> None:
+    """The closing lines: which 3MF goes to which slicer."""
+    p = result.params
+    for fname, flavor in result.report["outputs"]["3mf"].items():
+        text = _SLICER_OF[flavor].format(tpu=p.tpu.extruder, nylon=p.nylon.extruder)
+        console.print(f"{fname} -> {text}", soft_wrap=True, highlight=False)
 
 
 

@@ -11,7 +11,6 @@ result is validated once.
 from __future__ import annotations
 
 import math
-import sys
 import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -20,12 +19,16 @@ from typing import Any, Mapping
 from .errors import ParamError
 from . import tol
 
-#: Where named profiles are looked up: the source tree's ``profiles/`` first,
-#: then the copy an installed wheel keeps in ``<prefix>/share/yoshifab/profiles``.
-PROFILE_DIRS = (
-    Path(__file__).resolve().parent.parent / "profiles",
-    Path(sys.prefix) / "share" / "yoshifab" / "profiles",
-)
+def profiles_dir() -> Path:
+    """The installed profiles (package data ``yoshifab.profiles``: the repository's
+    ``profiles/`` folder, in a source checkout, an editable or a wheel install)."""
+    from importlib.resources import files
+
+    return Path(str(files("yoshifab.profiles")))
+
+
+#: Where named profiles are looked up.
+PROFILE_DIRS = (profiles_dir(),)
 
 #: tan(beta) = 1/phi: below it a 1 or 2 pop-out state does not exist (n = 3).
 GOLDEN_BETA_DEG = math.degrees(math.atan(2.0 / (1.0 + math.sqrt(5.0))))
