@@ -67,10 +67,14 @@ def design_name(p: Params) -> str:
     after a dot for an extension (PrusaSlicer names the G-code of
     ``...-b31.7175-...`` ``...-b31.gcode``, and builds of other betas would
     overwrite it)."""
-    def num(v: float, fmt: str) -> str:
-        return format(v, fmt).rstrip("0").rstrip(".").replace(".", "_") if "." in format(v, fmt) else format(v, fmt)
+    return f"yoshimura-n{p.n}-b{_token(f'{p.beta_deg:.4f}')}-L{_token(f'{p.length_mm:g}')}-m{p.modules}"
 
-    return f"yoshimura-n{p.n}-b{num(p.beta_deg, '.4f')}-L{num(p.length_mm, 'g')}-m{p.modules}"
+
+def _token(number: str) -> str:
+    """A number for a file name: ``31.7200`` -> ``31_72``, ``40.0000`` -> ``40``."""
+    if "." in number:
+        number = number.rstrip("0").rstrip(".")
+    return number.replace(".", "_")
 
 
 def _exact_tpu_volume(p: Params, pat: Pattern, r: Regions) -> tuple[float, float]:

@@ -303,14 +303,14 @@ def slice_folder(folder: Path, keep_gcode: bool = False) -> dict:
     blocks: dict[str, dict] = {}
     missing = available()
     with tempfile.TemporaryDirectory() as tmp:
-        for slicer, run in (("prusaslicer", slice_prusa), ("curaengine", slice_cura)):
+        runs = {"prusaslicer": slice_prusa, "curaengine": lambda *a: slice_cura(*a)[0]}  # the block, not the header
+        for slicer, run in runs.items():
             if missing[slicer]:
                 blocks[slicer] = {"skipped": missing[slicer]}
                 continue
             gcode = Path(tmp) / f"{name}-{slicer}.gcode"
             try:
-                res = run(folder, name, p, gcode)
-                blocks[slicer] = res[0] if isinstance(res, tuple) else res
+                blocks[slicer] = run(folder, name, p, gcode)
             except SlicerError as exc:
                 blocks[slicer] = {"error": str(exc)}
                 continue
