@@ -125,3 +125,18 @@ def test_slice_without_slicers_is_a_note(default_files, tmp_path, monkeypatch):
     assert r.exit_code == 0 and "not on PATH" in r.stdout
     blocks = json.loads((folder / "report.json").read_text())["print"]
     assert all("skipped" in b for b in blocks.values())
+
+
+@pytest.mark.parametrize("report", ["{not json", '{"name": "x", "params": {}}', "\x00\xff"])
+def test_slice_of_a_broken_folder_is_exit_2(tmp_path, report):
+    (tmp_path / "report.json").write_bytes(report.encode("latin-1"))
+    r = CliRunner().invoke(app, ["slice", str(tmp_path)])
+    assert r.exit_code == 2 and "folder" in r.stderr and "fix:" in r.stderr, r.output
+    assert r.exception is None or isinstance(r.exception, SystemExit)
+
+
+def test_slice_of_a_failed_build_names_the_missing_files(tmp_path):
+    r = CliRunner().invoke(app, ["build", "--set", "t1=0.65", "--modules", "1", "--out", str(tmp_path), "--name", "f"])
+    assert r.exit_code == 1  # validation failed: only report.json written
+    s = CliRunner().invoke(app, ["slice", str(tmp_path / "f")])
+    assert s.exit_code == 2 and "f.3mf" in s.stderr and "fix:" in s.stderr

@@ -93,9 +93,13 @@ def _slice(folder: Path, keep_gcode: bool) -> None:
     from rich.console import Console
     from rich.table import Table
 
+    from .errors import ParamError
     from .slicers import slice_folder
 
-    blocks = slice_folder(folder, keep_gcode)
+    try:
+        blocks = slice_folder(folder, keep_gcode)
+    except ParamError as exc:
+        _fail_input(exc)
     console = Console()
     table = Table(title=f"print estimates: {folder.name}")
     for col in ("slicer", "time", "layers", "tool changes", "TPU mm / cm^3 / g", "nylon mm / cm^3 / g"):

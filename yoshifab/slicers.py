@@ -294,12 +294,9 @@ def slice_folder(folder: Path, keep_gcode: bool = False) -> dict:
     """
     from .export.report import report_bytes
     from .export.write import write_atomic
-    from .params import make_params
 
     folder = Path(folder)
-    report = json.loads((folder / "report.json").read_text())
-    name = report["name"]
-    p = make_params(_profile_of(report["params"]))
+    report, name, p = read_build_folder(folder)
     blocks: dict[str, dict] = {}
     missing = available()
     with tempfile.TemporaryDirectory() as tmp:
@@ -320,6 +317,32 @@ def slice_folder(folder: Path, keep_gcode: bool = False) -> dict:
     report["print"] = blocks
     write_atomic(folder / "report.json", report_bytes(report))
     return blocks
+
+
+def read_build_folder(folder: Path) -> tuple[dict, str, Params]:
+    """A build folder's report, name and parameters, and the files a slicer needs.
+
+    Raises:
+        ParamError: no readable report.json, or files the build wrote are missing
+            (a failed build writes only its report).
+    """
+    from .errors import ParamError
+    from .params import make_params
+
+    fix = "give a folder that yoshifab build wrote and that passed validation, e.g. out/NAME"
+    try:
+        report = json.loads((folder / "report.json").read_text())
+        name = report["name"]
+        p = make_params(_profile_of(report["params"]))
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
+        if isinstance(exc, ParamError):
+            raise ParamError("folder", f"{folder / 'report.json'} has parameters yoshifab refuses ({exc})", fix) from None
+        raise ParamError("folder", f"{folder / 'report.json'} is not a yoshifab build report "
+                         f"({type(exc).__name__}: {exc})", fix) from None
+    missing = [f for f in (f"{name}.3mf", f"{name}-tpu.stl", f"{name}-nylon.stl") if not (folder / f).is_file()]
+    if missing:
+        raise ParamError("folder", f"{folder} lacks {', '.join(missing)} (verdict {report.get('verdict')!r})", fix)
+    return report, name, p
 
 
 def _profile_of(params: dict) -> dict:
