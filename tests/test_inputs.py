@@ -237,3 +237,24 @@ def test_a_3mf_in_inches_is_checked_in_millimetres(tmp_path):
     pf = load([tmp_path / "inch.3mf"])
     assert pf.bodies[0].vertices.max() == pytest.approx(254.0)  # the 10-unit tetrahedron, 10 inches
     assert any("25.4 mm" in n for n in pf.notes)
+
+
+def test_the_entry_point_keeps_tracebacks_from_users(monkeypatch, capsys):
+    """``yoshifab`` is ``cli.main``: an internal error is exit 1 in one line, an input error exit 2."""
+    import yoshifab.cli as cli
+    import yoshifab.kinematics.shape as shape
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(shape, "shape_document", broken)
+    monkeypatch.setattr(sys, "argv", ["yoshifab", "shape", "--states", "111", "--json"])
+    with pytest.raises(SystemExit) as exc:
+        cli.main()
+    err = capsys.readouterr().err
+    assert exc.value.code == 1
+    assert err.count("\n") == 1 and "internal error (RuntimeError: a bug)" in err and "Traceback" not in err
+    monkeypatch.setattr(sys, "argv", ["yoshifab", "shape", "--states", "12", "--json"])
+    with pytest.raises(SystemExit) as exc:
+        cli.main()
+    assert exc.value.code == 2 and "fix:" in capsys.readouterr().err

@@ -567,9 +567,5 @@ def bench(
     console.print(f"charts and bench.json / bench.csv in {out}")
 
 
-def main() -> None:  # pragma: no cover - console entry point
-    app()
-
-
 if __name__ == "__main__":  # pragma: no cover
     main()
