@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 from typing import Annotated, Optional
@@ -409,6 +410,171 @@ def shape(
     folder = Path(out) / f"shape-{'-'.join(seq)}"
     for p in write_files(folder, shape_files(beta_deg, seq, L)):
         typer.echo(f"wrote {p}")
+
+
+def _perr(text: str):
+    """A ParamError from one line 'name: what is wrong; fix: what to do'."""
+    from .errors import ParamError
+
+    name, _, rest = text.partition(": ")
+    message, _, fix = rest.rpartition("; fix: ")
+    return ParamError(name, message, fix)
+
+
+def _plan_target(target: Optional[Path], arc: Optional[str], letter: Optional[str]):
+    """The one target given, as (points in mm, a name, notes); ParamError naming the flag otherwise."""
+    from .errors import ParamError
+    from .kinematics import targets
+
+    given = [name for name, v in (("--target", target), ("--arc", arc), ("--letter", letter)) if v is not None]
+    if len(given) != 1:
+        raise _perr(f"target: {'none given' if not given else ' and '.join(given) + ' given'}; fix: give one "
+                         "of --target FILE (.csv x,y,z / .json / .svg), --arc R:ANGLE or --letter V")
+    if target is not None:
+        from .inputs import read_target
+
+        return read_target(target), target.stem, []
+    if arc is not None:
+        r, sep, a = arc.partition(":")
+        try:
+            radius, angle = float(r), float(a)
+        except ValueError:
+            raise _perr(f"arc: {arc!r} is not R:ANGLE; fix: e.g. --arc 150:180 (radius mm, turn deg)") from None
+        if not (sep and math.isfinite(radius) and 0 < radius <= 1e5 and math.isfinite(angle)
+                and 0 < angle <= 1080):
+            raise _perr(f"arc: radius {radius:g} mm, angle {angle:g} deg; fix: a radius above 0 (at most "
+                             "100 m) and a turn above 0 and at most 1080 deg, e.g. --arc 150:180")
+        return targets.arc(radius, angle), f"arc-R{radius:g}-A{angle:g}", []
+    name, _, h = letter.partition(":")
+    name = name.strip().upper()
+    if len(name) > 1 and all(c in targets.LETTERS for c in name):
+        raise _perr(f"letter: {name!r} is {len(name)} letters; one boom draws one letter (the paper's "
+                         f"{name} is {len(name)} booms); fix: plan each, e.g. --letter {name[0]}")
+    if name not in targets.LETTERS:
+        raise _perr(f"letter: {name!r} is not one of {', '.join(targets.LETTERS)}; fix: e.g. --letter V")
+    try:
+        height = float(h) if h else 180.0
+    except ValueError:
+        height = math.nan
+    if not (math.isfinite(height) and 0 < height <= 1e5):
+        raise _perr(f"letter: height {h!r}; fix: a height in mm above 0, e.g. --letter {name}:180")
+    points, notes = targets.letter(name, height)
+    return points, f"letter-{name}-H{height:g}", notes
+
+
+@app.command()
+def plan(
+    target: Annotated[Optional[Path], typer.Option(help="target curve: .csv (x,y,z mm), .json points or .svg path")]
+    = None,
+    arc: Annotated[Optional[str], typer.Option(help="built-in arc R:ANGLE (radius mm, turn deg), e.g. 150:180")]
+    = None,
+    letter: Annotated[Optional[str], typer.Option(help="built-in letter V, C, U or T, optionally :HEIGHT mm")]
+    = None,
+    modules: Annotated[Optional[int], typer.Option(help="modules (default: the fewest as long as the target)")]
+    = None,
+    length: Annotated[Optional[str], typer.Option(help="valley crease length L, mm")] = None,
+    beta: Annotated[Optional[str], typer.Option(help="sector angle beta, degrees, or 'golden'")] = None,
+    align: Annotated[str, typer.Option(help="fixed (as given), spin (turn about the axis) or free (move and turn)")]
+    = "fixed",
+    beam: Annotated[Optional[int], typer.Option(help="beam width (default 128, --quality 1024)")] = None,
+    quality: Annotated[bool, typer.Option("--quality", help="a wider beam: slower, closer")] = False,
+    start: Annotated[Optional[str], typer.Option("--from", help="states the pops start from (default all 000)")]
+    = None,
+    out: Annotated[Optional[Path], typer.Option(help="write plan.json, plan.png and the shape files here")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+) -> None:
+    """The states of every module for a wanted curve, and the pops that get there."""
+    import json
+
+    import numpy as np
+
+    from .errors import ParamError
+    from .kinematics import plan as planner
+
+    if out is not None:
+        _out_folder(out)
+    try:
+        if align not in ("fixed", "spin", "free"):
+            raise _perr(f"align: {align!r} is not one of fixed, spin, free; fix: e.g. --align spin")
+        if modules is not None and not 1 <= modules <= 200:
+            raise _perr(f"modules: {modules}; fix: 1 to 200 modules")
+        if beam is not None and not 1 <= beam <= 65536:
+            raise _perr(f"beam: {beam}; fix: a beam of 1 to 65536")
+        beta_deg, _, L = _kinematic_params(beta, None, length)
+        from .params import GOLDEN_BETA_DEG, load_profile, make_params
+
+        if beta_deg < GOLDEN_BETA_DEG:
+            raise _perr(f"beta: {beta_deg:g} deg; the pop-out states need beta >= {GOLDEN_BETA_DEG:.4f} "
+                             "(Golden Ratio); fix: --beta golden or larger")
+        p = make_params(load_profile(), {"beta_deg": beta_deg, "length_mm": L})
+        points, name, notes = _plan_target(target, arc, letter)
+        if align != "free" and np.linalg.norm(points[0]) > planner.BASE_TOL_MM:
+            raise _perr(f"target: starts at {np.round(points[0], 3).tolist()} mm, not at the base (0, 0, 0) "
+                             f"(within {planner.BASE_TOL_MM} mm) as --align {align} needs; fix: translate it to "
+                             "start at the origin, or --align free")
+        begin = None
+        if start is not None:
+            from .kinematics.table1 import check_states
+
+            try:
+                begin = check_states(start.split(","))
+            except ValueError as exc:
+                raise _perr(f"from: {exc}; fix: e.g. --from 000,000,000") from None
+            if modules is not None and len(begin) != modules:
+                raise _perr(f"from: {len(begin)} states for {modules} modules; fix: one state per module")
+    except ParamError as exc:
+        _fail_input(exc)
+    width = beam or (planner.QUALITY_BEAM if quality else planner.BEAM)
+    mdl = planner.model(beta_deg, L, p.t1_mm + p.t2_mm + p.t3_mm)
+    result = planner.plan(mdl, points, modules, align, width, begin)
+    doc = {"target": name, "beta_deg": beta_deg, "length_mm": L, **result.to_dict()}
+    doc["warnings"] = notes + doc["warnings"]
+    if out is not None:
+        from .export.write import write_files
+        from .kinematics.shape import plan_png, shape_files
+
+        kept = {k: v for k, v in doc.items() if k != "seconds"}  # the file: same input, same bytes
+        files = {"plan.json": (json.dumps(kept, indent=1) + "\n").encode(),
+                 "plan.png": plan_png(beta_deg, result.states, L, result.target,
+                                      f"{name}: {len(result.states)} modules, RMS {doc['rms_mm']:.2f} mm, "
+                                      f"{len(result.flips)} pops"),
+                 **shape_files(beta_deg, result.states, L)}
+        try:
+            written = write_files(out, files)
+        except OSError as exc:
+            _fail_write(out, exc)
+    if as_json:
+        typer.echo(json.dumps(doc))
+    else:
+        _plan_summary(doc)
+        for path in written if out is not None else []:
+            typer.echo(f"wrote {path}")
+    if result.self_contact:
+        typer.echo("error: no plan: every plan found passes the boom through itself; fix: a target that does not "
+                   "cross or come back within the tube's width of itself", err=True)
+        raise typer.Exit(1)
+
+
+def _plan_summary(doc: dict) -> None:
+    from rich.console import Console
+
+    console = Console()
+    console.print(f"{doc['target']}: {doc['modules']} module{'s' if doc['modules'] > 1 else ''}, {doc['method']}"
+                  f"{'' if doc['beam'] is None else ' (beam ' + str(doc['beam']) + ')'}, "
+                  f"{'optimal' if doc['optimal'] else 'converged' if doc['converged'] else 'NOT converged'}, "
+                  f"{doc['seconds']:.3f} s")
+    console.print("states: " + ",".join(doc["states"]))
+    console.print(f"objective J = {doc['objective']:.4g} mm^2 (RMS {doc['objective_rms_mm']:.3f} mm); "
+                  f"distance RMS {doc['rms_mm']:.3f}, max {doc['max_mm']:.3f}, Hausdorff {doc['hausdorff_mm']:.3f}, "
+                  f"Frechet {doc['frechet_mm']:.3f}, tip {doc['tip_mm']:.3f} mm")
+    gap = doc["min_clearance_mm"]
+    console.print(f"self-contact: {'YES' if doc['self_contact'] else 'none'}"
+                  + ("" if gap is None else f" (closest non-neighbouring modules {gap:.2f} mm apart)"))
+    pops = ", ".join(f"{m} {r} {d}" for m, r, d in doc["flips"]) or "none"
+    console.print(f"{len(doc['flips'])} pops from the start{'' if doc['flips_clear'] else ' (one step TOUCHES)'}: "
+                  f"{pops}")
+    for w in doc["warnings"]:
+        console.print(f"[yellow]warning:[/] {w}")
 
 
 @app.command()

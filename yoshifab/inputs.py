@@ -327,3 +327,117 @@ def read_cases_csv(path) -> list[dict]:
             raise _fail(path, f"row {i + 2} has {'more' if None in row else 'fewer'} cells than the header",
                         "give every row one cell per header column")
     return rows
+
+
+# ----- targets for ``yoshifab plan`` -----
+
+MAX_TARGET_POINTS = 100_000
+
+
+def read_target(path) -> np.ndarray:
+    """A target polyline (N, 3) in mm from a CSV (header x,y,z), a JSON list of points or an SVG path."""
+    path = Path(path)
+    kind = path.suffix.lower()
+    if kind == ".csv":
+        points = _target_csv(path)
+    elif kind == ".json":
+        points = _target_json(path)
+    elif kind == ".svg":
+        points = _target_svg(path)
+    else:
+        raise _fail(path, f"is a {kind or 'file without an extension'}, not a target",
+                    "give a .csv (header x,y,z), a .json list of [x, y, z] points or an .svg with a path")
+    return check_target(path, points)
+
+
+def check_target(where, points) -> np.ndarray:
+    """At least two distinct, finite points within reach; (N, 3) float."""
+    p = np.asarray(points, float)
+    if p.ndim != 2 or p.shape[1] != 3 or len(p) == 0:
+        raise _fail(where, "has no points", "give at least two points x, y, z in mm")
+    if len(p) > MAX_TARGET_POINTS:
+        raise _fail(where, f"has {len(p)} points, more than the {MAX_TARGET_POINTS} a target may have",
+                    "resample it (a point a millimetre is plenty)")
+    bad = np.flatnonzero(~np.isfinite(p).all(1))
+    if bad.size:
+        raise _fail(where, f"point {bad[0] + 1} is not finite ({p[bad[0]].tolist()})", "give numbers in mm")
+    far = np.flatnonzero(np.abs(p).max(1) > MAX_COORD_MM)
+    if far.size:
+        raise _fail(where, f"point {far[0] + 1} is more than {MAX_COORD_MM:g} mm away", "give the target in mm")
+    if len(p) < 2 or not (np.linalg.norm(np.diff(p, axis=0), axis=1) > 0).any():
+        raise _fail(where, f"has {'one point' if len(p) < 2 else 'only one distinct point'}: a target is a curve",
+                    "give at least two distinct points")
+    return p
+
+
+def _target_csv(path: Path) -> np.ndarray:
+    text = read_text(path, "CSV of points")
+    rows = list(csv.reader(io.StringIO(text, newline="")))
+    rows = [r for r in rows if any(c.strip() for c in r)]
+    if not rows or [c.strip().lower() for c in rows[0]] != ["x", "y", "z"]:
+        raise _fail(path, f"header is {rows[0] if rows else 'missing'}, not x,y,z",
+                    "give a CSV whose first line is x,y,z (mm)")
+    out = []
+    for i, r in enumerate(rows[1:]):
+        if len(r) != 3:
+            raise _fail(path, f"row {i + 2} has {len(r)} cells", "give three numbers x,y,z a row")
+        try:
+            out.append([float(c) for c in r])
+        except ValueError:
+            raise _fail(path, f"row {i + 2} ({','.join(r)}) is not three numbers", "give x,y,z in mm") from None
+    return np.array(out, float).reshape(-1, 3)
+
+
+def _target_json(path: Path) -> np.ndarray:
+    import json
+
+    try:
+        doc = json.loads(read_text(path, "JSON list of points"))
+    except json.JSONDecodeError as exc:
+        raise _fail(path, f"is not JSON ({exc})", "give a JSON list of [x, y, z] points") from None
+    if isinstance(doc, dict):
+        doc = doc.get("points")
+    if not isinstance(doc, list):
+        raise _fail(path, "is not a list of points", 'give [[x, y, z], ...] or {"points": [[x, y, z], ...]}')
+    for i, q in enumerate(doc):
+        if (not isinstance(q, list) or len(q) != 3
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in q)):
+            raise _fail(path, f"point {i + 1} ({json.dumps(q)[:40]}) is not three numbers",
+                        "give each point as [x, y, z] in mm")
+    return np.array(doc, float).reshape(-1, 3)
+
+
+def _target_svg(path: Path) -> np.ndarray:
+    """The first path (or shape) of an SVG, in mm, sampled every 0.5 mm along its first subpath."""
+    import svgelements
+
+    data = _read_file(path)
+    xml(path, "the SVG", data)  # hardened first: no DTD, no entities, well-formed
+    try:
+        doc = svgelements.SVG.parse(io.BytesIO(data))
+    except Exception as exc:  # noqa: BLE001 - svgelements raises many kinds on a bad file
+        raise _fail(path, f"is not an SVG svgelements can read ({type(exc).__name__}: {exc})",
+                    "give an SVG with a <path>") from None
+    scale = 25.4 / 96  # svgelements works in CSS pixels (96 per inch); user units without a size are mm
+    if doc.width is None or not getattr(doc, "values", {}).get("width"):
+        scale = 1.0
+    for element in doc.elements():
+        if not isinstance(element, svgelements.Shape) or isinstance(element, svgelements.SVG):
+            continue
+        whole = svgelements.Path(element)
+        for sub in whole.as_subpaths():
+            sub = svgelements.Path(sub)
+            pts = []
+            for seg in sub:
+                if isinstance(seg, svgelements.Move) or seg.start is None:
+                    continue
+                n = max(2, int(math.ceil(seg.length() * scale / 0.5)) + 1)
+                t = np.linspace(0.0, 1.0, n)
+                xy = np.array([[q.x, q.y] for q in (seg.point(v) for v in t)], float)
+                pts.append(xy if not pts else xy[1:])
+            if pts:
+                xy = np.vstack(pts) * scale
+                xy = xy - xy[0]
+                # drawing x along +y, drawing up (SVG y is down) along +z
+                return np.column_stack([np.zeros(len(xy)), xy[:, 0], -xy[:, 1]])
+    raise _fail(path, "has no path or shape with a length", "give an SVG with a <path d=...> (mm)")

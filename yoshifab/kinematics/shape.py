@@ -87,3 +87,37 @@ def shape_files(beta_deg: float, states, length_mm: float) -> dict[str, bytes]:
         "shape.stl": trimesh.exchange.stl.export_stl(mesh),
         "shape.glb": trimesh.exchange.gltf.export_glb(trimesh.Scene(mesh)),
     }
+
+
+def plan_png(beta_deg: float, states, length_mm: float, target: np.ndarray, title: str = "",
+             dpi: int = 110) -> bytes:
+    """The planned boom over its target in three views (front y-z, side x-z, top x-y), PNG bytes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import PolyCollection
+
+    from .table1 import chain
+
+    v, t = boom_mesh(beta_deg, states, length_mm)
+    centres = chain(beta_deg, states, length_mm)[:, :3, 3]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 5), dpi=dpi)
+    for ax, (i, j, name) in zip(axes, [(1, 2, "front (y-z)"), (0, 2, "side (x-z)"), (0, 1, "top (x-y)")]):
+        ax.add_collection(PolyCollection(v[t][:, :, [i, j]], facecolors=(0.95, 0.78, 0.35, 0.25),
+                                         edgecolors=(0.4, 0.3, 0.1, 0.35), linewidths=0.3))
+        ax.plot(target[:, i], target[:, j], "-", color="tab:blue", lw=2, label="target")
+        ax.plot(centres[:, i], centres[:, j], "o-", color="tab:red", ms=2.5, lw=1, label="boom centre line")
+        ax.plot([0], [0], "ks", ms=5)
+        ax.set_aspect("equal")
+        ax.autoscale_view()
+        ax.set_title(name, fontsize=10)
+        ax.set_xlabel("xyz"[i] + ", mm")
+        ax.set_ylabel("xyz"[j] + ", mm")
+    axes[0].legend(loc="best", fontsize=8)
+    fig.suptitle(title or " ".join(check_states(states)), fontsize=9)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()

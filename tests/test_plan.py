@@ -1,0 +1,261 @@
+"""Shape planning (issue 11): the inverse of ``yoshifab shape``.
+
+Targets made from real chains (hypothesis draws new ones every run) must be
+recovered exactly; the beam must come within 0.5 % RMS of the exhaustive
+optimum, which itself is checked against a brute force over every sequence;
+planar targets are never worse than the in-plane optimum; plans and the pops
+that reach them never pass the boom through itself.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from typer.testing import CliRunner
+
+from yoshifab.cli import app
+from yoshifab.kinematics import plan as P
+from yoshifab.kinematics.contact import clearance, gaps
+from yoshifab.kinematics.table1 import STATES, chain
+from yoshifab.kinematics.targets import arc, letter
+
+BETA, L, T = 31.717474411461005, 50.0, 1.2
+MDL = P.model(BETA, L, T)
+runner = CliRunner()
+
+
+def centres(states) -> np.ndarray:
+    return chain(BETA, [STATES[s] for s in states], L)[:, :3, 3]
+
+
+def write_csv(path, points) -> None:
+    path.write_text("x,y,z\n" + "".join(f"{x!r},{y!r},{z!r}\n" for x, y, z in np.asarray(points).tolist()))
+
+
+# ---------------------------------------------------------------- the search
+
+def test_exhaustive_is_the_brute_force_optimum():
+    """Every one of the 512 three-module sequences scored one by one: the exhaustive search finds the least J."""
+    tgt = P.curve(letter("V", 40)[0])
+    every = [(P.objective(MDL, tgt, np.array(seq)), seq) for seq in itertools.product(range(8), repeat=3)]
+    found = P.exhaustive(MDL, tgt, 3, np.zeros(3, np.int64))
+    assert found.objective == pytest.approx(min(every)[0], rel=1e-12)
+    assert found.objective == pytest.approx(P.objective(MDL, tgt, found.states), rel=1e-12)
+
+
+def test_an_unlimited_beam_with_merging_is_exact():
+    """Merging coincident partial booms loses nothing: a beam as wide as 8^m gives the exhaustive optimum."""
+    tgt = P.curve(arc(40, 120))
+    ex = P.exhaustive(MDL, tgt, 4, np.zeros(4, np.int64))
+    wide = P.beam(MDL, tgt, 4, 8 ** 4, np.zeros(4, np.int64))
+    assert wide.objective == pytest.approx(ex.objective, rel=1e-12)
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.integers(0, 7), min_size=8, max_size=28))
+def test_chain_made_targets_are_recovered_exactly(tmp_path_factory, states):
+    """A target drawn through a real chain's interface centres (new chains every run) is planned back to it."""
+    folder = tmp_path_factory.mktemp("chain")
+    write_csv(folder / "t.csv", centres(states))
+    res = runner.invoke(app, ["plan", "--target", str(folder / "t.csv"), "--modules", str(len(states)), "--json"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    assert doc["objective_rms_mm"] <= 1e-6 * L
+    assert doc["max_mm"] <= 1e-6 * L and doc["tip_mm"] <= 1e-6 * L and doc["frechet_mm"] <= 1e-6 * L
+    assert doc["modules"] == len(states) and not doc["self_contact"]
+
+
+def _suite(count: int, m: int):
+    """Smooth curves, sharp-cornered letters and random chains, about as long as m modules."""
+    rng = np.random.default_rng(7 + m)
+    out = []
+    for k in range(count):
+        kind = k % 3
+        if kind == 0:
+            out.append(arc(rng.uniform(20, 80), rng.uniform(30, 200)))
+        elif kind == 1:
+            out.append(letter("VCU"[k % 3 - 1 if k % 3 else 0], rng.uniform(0.1, 0.25) * m * L)[0])
+        else:  # a random chain, its centres jittered off the reachable set
+            c = centres(rng.integers(0, 8, m))
+            out.append(c + np.vstack([[0, 0, 0], rng.normal(0, 0.05 * L, (m, 3))]))
+    return out
+
+
+@pytest.mark.parametrize("m", [4, 5])
+def test_the_beam_is_within_half_a_percent_of_the_optimum(m):
+    """On mixed targets the default beam's objective RMS is at most 0.5 % above the exhaustive optimum's."""
+    worst = 0.0
+    for pts in _suite(9, m):
+        tgt = P.curve(pts)
+        start = np.zeros(m, np.int64)
+        ex = P.exhaustive(MDL, tgt, m, start)
+        bm = P.beam(MDL, tgt, m, P.BEAM, start)
+        assert ex.objective <= bm.objective * (1 + 1e-12)
+        worst = max(worst, math.sqrt(bm.objective / max(ex.objective, 1e-300)) - 1)
+    assert worst <= 0.005
+
+
+def test_planar_targets_are_never_worse_than_the_in_plane_optimum():
+    """For a target in the y-z bending plane the plan's J <= the best of all 4^m in-plane sequences."""
+    m = 6
+    inplane = [STATES.index(s) for s in ("000", "111", "100", "011")]
+    for pts in (letter("U", 120)[0], arc(30, 150)):
+        tgt = P.curve(pts)
+        best = min(P.objective(MDL, tgt, np.array(seq)) for seq in itertools.product(inplane, repeat=m))
+        got = P.plan(MDL, pts, m, exhaustive_max=0)  # the beam path, not the exhaustive one
+        assert got.method == "beam"
+        assert got.objective <= best * (1 + 1e-9)
+
+
+def test_ties_go_to_fewer_pops_and_plans_are_deterministic():
+    """A straight target of 2 straight modules: 111 111 exactly; from 111,111 the plan needs no pops."""
+    pts = np.array([[0, 0, 0], [0, 0, 2 * MDL.d_mm[7]]])
+    got = P.plan(MDL, pts, 2, start=("111", "111"))
+    assert got.states == ("111", "111") and got.flips == ()
+    again = P.plan(MDL, letter("C", 150)[0], 20)
+    assert again.states == P.plan(MDL, letter("C", 150)[0], 20).states
+
+
+# ---------------------------------------------------------------- alignment
+
+def test_spin_and_free_find_a_turned_and_moved_chain():
+    states = np.random.default_rng(3).integers(0, 8, 10)
+    c = centres(states)
+    a = math.radians(40)
+    rz = np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
+    turned = c @ rz.T
+    assert P.plan(MDL, turned, 10).objective > 1.0  # fixed cannot turn it back
+    assert math.sqrt(P.plan(MDL, turned, 10, align="spin").objective / 11) <= 1e-6 * L
+    # free: moved off the base and tilted; it does at least as well as the spin of the target moved back
+    # to the base, and the Kabsch rounds bring it closer still
+    moved = turned @ np.array([[1, 0, 0], [0, 0.8, -0.6], [0, 0.6, 0.8]]).T + [5, -3, 7]
+    free = P.plan(MDL, moved, 10, align="free")
+    spin = P.plan(MDL, moved - moved[0], 10, align="spin")
+    assert free.objective <= spin.objective * (1 + 1e-9)
+    assert np.allclose(P._moved(moved, free.transform), free.target)
+    assert abs(np.linalg.det(free.transform[:3, :3]) - 1) < 1e-9  # a rigid motion, no mirror
+
+
+# ---------------------------------------------------------------- figures
+
+def test_the_figures_measure_what_they_say():
+    states = np.array([7, 4, 3, 0, 7])
+    c = centres(states)
+    shifted = P.figures(MDL, P.curve(c + [3.0, 0, 0]), states)  # the target 3 mm beside the boom
+    for key in ("rms_mm", "max_mm", "hausdorff_mm", "frechet_mm", "tip_mm"):
+        assert shifted[key] == pytest.approx(3.0, abs=1e-9), key
+    a = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0.0]])
+    assert P.frechet(a, a[::-1]) == pytest.approx(2.0)  # walked the other way: the ends are 2 apart
+
+
+# ---------------------------------------------------------------- self-contact
+
+def test_the_contact_model_on_known_shapes():
+    """Gilbert's distance against a closed form; no 3-module boom touches itself; nine equal bends do."""
+    cube = np.array(list(itertools.product([0, 1], repeat=3)), float)
+    lower, upper = gaps(cube[None], (cube + [3, 0.5, 0])[None], exact=True)
+    assert lower[0] == pytest.approx(2.0, abs=1e-6) and upper[0] == pytest.approx(2.0, abs=1e-6)
+    lower, _ = gaps(cube[None], (cube + 0.5)[None])
+    assert lower[0] <= 0
+    for seq in itertools.product(STATES, repeat=3):
+        _, lo, _ = clearance(chain(BETA, seq, L), L, T, exact=False)
+        assert lo.min() > 0, seq
+    _, lo, _ = clearance(chain(BETA, ["100"] * 8, L), L, T)
+    assert lo.min() > 0  # 8 x 41.8 deg = 334 deg about the hinge: clear
+    pr, lo, _ = clearance(chain(BETA, ["100"] * 9, L), L, T)
+    assert pr[lo <= 0].tolist() == [[0, 8]]  # the ninth comes round onto the first
+
+
+def test_a_target_that_crosses_itself_gets_a_plan_that_does_not():
+    """A 500 deg arc of 50 mm: the closest plan winds through itself; the answer is one that does not."""
+    pts = arc(50, 500)
+    tgt = P.curve(pts)
+    raw = P.beam(MDL, tgt, 20, P.BEAM, np.zeros(20, np.int64))
+    _, lo, _ = clearance(P.chain_frames(MDL, raw.states), L, T)
+    assert lo.min() <= 0  # the unconstrained optimum collides
+    got = P.plan(MDL, pts, 20)
+    assert not got.self_contact and got.min_clearance_mm > 0 and got.optimal is False
+    assert any("passes the boom through itself" in w for w in got.warnings)
+    # every step of the pops is clear too, and the pops reach the plan
+    bits = np.zeros((20, 3), int)
+    for module, rhombus, way in got.flips:
+        j = P.RHOMBI.index(rhombus)
+        assert bits[module - 1, j] == (way == "in")
+        bits[module - 1, j] ^= 1
+        _, lo, _ = clearance(P.chain_frames(MDL, bits @ [4, 2, 1]), L, T, exact=False)
+        assert lo.min() > 0
+    assert tuple(f"{b[0]}{b[1]}{b[2]}" for b in bits) == got.states
+
+
+# ---------------------------------------------------------------- the command
+
+def test_plan_writes_its_files(tmp_path):
+    res = runner.invoke(app, ["plan", "--letter", "U:150", "--modules", "20", "--out", str(tmp_path), "--json"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    on_disk = json.loads((tmp_path / "plan.json").read_text())
+    assert on_disk["states"] == doc["states"] and "seconds" not in on_disk and doc["seconds"] > 0
+    nodes = json.loads((tmp_path / "nodes.json").read_text())
+    assert [mod["state"] for mod in nodes["modules"]] == doc["states"]
+    assert (tmp_path / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    first = (tmp_path / "plan.json").read_bytes()
+    runner.invoke(app, ["plan", "--letter", "U:150", "--modules", "20", "--out", str(tmp_path)])
+    assert (tmp_path / "plan.json").read_bytes() == first
+    flips = sum(a != b for s in doc["states"] for a, b in zip(s, "000"))
+    assert len(doc["flips"]) == flips  # one pop a differing bit: the Hamming distance
+
+
+def test_an_svg_path_in_mm_is_a_target(tmp_path):
+    svg = tmp_path / "t.svg"
+    svg.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm" viewBox="0 0 50 50">'
+                   '<path d="M 10 50 L 10 20"/></svg>')  # 30 units of 2 mm, straight up
+    res = runner.invoke(app, ["plan", "--target", str(svg), "--json"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    assert doc["modules"] == math.ceil(60.0 / MDL.d_mm.max())  # 60 mm: the fewest modules as long
+    assert set(doc["states"]) == {"111"} or doc["tip_mm"] < 0.5 * L
+
+
+@pytest.mark.parametrize("content, name, args, expect", [
+    ("x,y,z\n", "t.csv", [], "has no points"),
+    ("x,y,z\n0,0,0\n", "t.csv", [], "one point"),
+    ("x,y,z\n0,0,0\n0,nan,1\n", "t.csv", [], "not finite"),
+    ("x,y,z\n5,0,0\n5,0,40\n", "t.csv", [], "not at the base"),
+    ("a,b\n0,0\n", "t.csv", [], "not x,y,z"),
+    ("[[0, 0, 0], [0, 0]]", "t.json", [], "not three numbers"),
+    ('<svg xmlns="http://www.w3.org/2000/svg"><g/></svg>', "t.svg", [], "has no path"),
+    ('<!DOCTYPE svg [<!ENTITY a "b">]><svg xmlns="http://www.w3.org/2000/svg"/>', "t.svg", [], "DTD"),
+    ("x,y,z\n0,0,0\n0,0,40\n", "t.txt", [], "not a target"),
+    ("x,y,z\n0,0,0\n0,0,40\n", "t.csv", ["--align", "sideways"], "align"),
+    ("x,y,z\n0,0,0\n0,0,40\n", "t.csv", ["--letter", "V"], "--target and --letter"),
+    ("x,y,z\n0,0,0\n0,0,40\n", "t.csv", ["--from", "000,2"], "from"),
+])
+def test_bad_targets_exit_2_with_the_fix(tmp_path, content, name, args, expect):
+    f = tmp_path / name
+    f.write_text(content)
+    res = runner.invoke(app, ["plan", "--target", str(f), *args])
+    assert res.exit_code == 2, res.output
+    assert expect in res.stderr and "fix:" in res.stderr and res.stderr.count("\n") == 1
+
+
+@pytest.mark.parametrize("args, expect", [
+    (["--letter", "VT"], "one boom draws one letter"), (["--letter", "Q"], "not one of V, C, U, T"),
+    (["--arc", "0:90"], "radius"), (["--arc", "50"], "R:ANGLE"), ([], "none given"),
+    (["--arc", "50:90", "--modules", "0"], "modules"),
+])
+def test_bad_built_in_targets_exit_2(args, expect):
+    res = runner.invoke(app, ["plan", *args])
+    assert res.exit_code == 2 and expect in res.stderr and "fix:" in res.stderr
+
+
+def test_a_target_out_of_reach_is_answered_with_a_warning():
+    res = runner.invoke(app, ["plan", "--arc", "100:90", "--modules", "2", "--json"])
+    doc = json.loads(res.stdout)
+    assert res.exit_code == 0 and doc["modules"] == 2
+    assert any("is 157.1 mm long, and 2 modules reach" in w for w in doc["warnings"])
