@@ -30,3 +30,11 @@ def test_quick_bench(tmp_path):
     assert "geometry, 3 modules (s)" in names and "sweep full builds (cases/s)" in names
     assert "whole build, 28 modules in 4 segments (s)" in names
     assert 0 < res["startup_s"] < 5
+    # the planner's panel: errors measured against a reference, chain-made targets found
+    plan = res["plan"]
+    assert (tmp_path / "plan.png").stat().st_size > 1000
+    for suite in (plan["small"], plan["big"]):
+        errs = [w["median_err"] for w in suite["widths"]]
+        assert all(e >= 0 for e in errs) and suite["targets"] >= 3
+    assert plan["small"]["reference"] == "exhaustive optimum" and plan["recovery"]["max_error_L"] < 1e-6
+    assert "plan, 28 modules, default (s)" in names

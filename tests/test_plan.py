@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
@@ -57,10 +57,16 @@ def test_an_unlimited_beam_with_merging_is_exact():
     assert wide.objective == pytest.approx(ex.objective, rel=1e-12)
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(st.lists(st.integers(0, 7), min_size=8, max_size=28))
 def test_chain_made_targets_are_recovered_exactly(tmp_path_factory, states):
-    """A target drawn through a real chain's interface centres (new chains every run) is planned back to it."""
+    """A target drawn through a real chain's interface centres (new chains every run) is planned back to it.
+
+    Chains that pass through themselves are left out (five equal bends turn 209 deg about their hinge and
+    put the next module into the ones before: a shape the model has, the tube does not; the planner
+    answers those with the closest shape that does not, tested below)."""
+    _, lo, _ = clearance(chain(BETA, [STATES[s] for s in states], L), L, T, exact=False)
+    assume(lo.min(initial=1.0) > 0)
     folder = tmp_path_factory.mktemp("chain")
     write_csv(folder / "t.csv", centres(states))
     res = runner.invoke(app, ["plan", "--target", str(folder / "t.csv"), "--modules", str(len(states)), "--json"])
@@ -95,7 +101,7 @@ def test_the_beam_is_within_half_a_percent_of_the_optimum(m):
         tgt = P.curve(pts)
         start = np.zeros(m, np.int64)
         ex = P.exhaustive(MDL, tgt, m, start)
-        bm = P.beam(MDL, tgt, m, P.BEAM, start)
+        bm = P.search(MDL, tgt, m, P.BEAM, start)
         assert ex.objective <= bm.objective * (1 + 1e-12)
         worst = max(worst, math.sqrt(bm.objective / max(ex.objective, 1e-300)) - 1)
     assert worst <= 0.005

@@ -9,6 +9,8 @@ Charts (PNG) and a table (JSON and CSV) go to ``OUT/``:
   set of hard cases each writes watertight;
 * solver: tolerance -> bisection steps, time, tilt error;
 * scaling: whole-command time and peak memory from 1 to 100 modules, fitted;
+* plan: beam width -> search time and error against the exhaustive optimum
+  (m <= 7) and the best found (m = 28) (plan_bench.py);
 * budgets: the targets beside the measurements, and a B-rep CAD build of the
   same sheet (build123d, if installed) as the peer.
 """
@@ -36,6 +38,9 @@ BUDGETS = {
     "whole build, 28 modules in 4 segments (s)": ("le", 1.5),
     "geometry, 3 modules (s)": ("le", 0.06), "geometry, 36 modules (s)": ("le", 0.3),
     "sweep metrics-only (cases/s)": ("ge", 200.0), "sweep full builds (cases/s)": ("ge", 5.0),
+    "plan, 28 modules, default (s)": ("le", 0.2), "plan, 28 modules, --quality (s)": ("le", 2.0),
+    "plan, chain-made 28-module target recovered, search (s)": ("le", 0.1),
+    "plan, m <= 7 beam above the exhaustive optimum (% RMS)": ("le", 0.5),
 }
 #: The printer's resolutions, marked on the tessellation chart (mm).
 RESOLUTION = {"nozzle 0.4": 0.4, "layer 0.1": 0.1, "XY step 0.0125": 0.0125}
@@ -165,8 +170,25 @@ def _geometry(modules: int, repeat: int) -> float:
     return statistics.median(r["layout"] + r["regions"] + r["solids"] for r in runs)
 
 
-def budgets(quick: bool, repeat: int, tmp: str, scale_rows: list[dict]) -> list[dict]:
-    measured = {}
+def plan_panel(quick: bool) -> dict:
+    """The planner's trade (a smaller run of benchmarks/bench_plan.py) and its budgets' figures."""
+    from . import plan_bench as B
+    from .kinematics import plan as P
+
+    widths = (16, 64, 256) if quick else (16, 64, 256, 1024, 4096)
+    return {"small": B.trade((5,) if quick else (5, 6, 7), 3 if quick else 4, widths),
+            "big": B.trade((28,), 3 if quick else 6, widths),
+            "recovery": B.recovery(28, 3 if quick else 10),
+            "default": B.whole(28, 3 if quick else 6, P.BEAM),
+            "quality": B.whole(28, 3 if quick else 6, P.QUALITY_BEAM),
+            "beam_plans": B.beam_plans((5,) if quick else (5, 6, 7), 3 if quick else 4)}
+
+
+def budgets(quick: bool, repeat: int, tmp: str, scale_rows: list[dict], plan: dict) -> list[dict]:
+    measured = {"plan, 28 modules, default (s)": plan["default"]["median_s"],
+                "plan, 28 modules, --quality (s)": plan["quality"]["median_s"],
+                "plan, chain-made 28-module target recovered, search (s)": plan["recovery"]["max_s"],
+                "plan, m <= 7 beam above the exhaustive optimum (% RMS)": 100 * plan["beam_plans"]["worst_err"]}
     whole = {r["modules"]: r["whole_s"] for r in scale_rows}
     exe = [sys.executable, "-m", "yoshifab.cli", "build", "--out", tmp]
     for m in (3, 36):  # one sheet (--segments 1), as the budget was set
@@ -266,6 +288,9 @@ def _charts(res: dict) -> dict[str, bytes]:
     ax.legend(fontsize=8)
     ax.set_title("kinematics solver (steps: log2(width/tol))")
     out["solver.png"] = figure_png(fig)
+    from .plan_bench import chart
+
+    out["plan.png"] = figure_png(chart(res["plan"]["small"], res["plan"]["big"]))
     return out
 
 
@@ -280,7 +305,8 @@ def run_bench(out: Path, quick: bool = False) -> dict:
         res["methods"] = methods(1 if quick else 3, dict(list(HARD.items())[:3]) if quick else HARD)
         res["solver"] = solver()
         res["scaling"] = scaling([1, 3] if quick else [1, 3, 10, 36, 100], 1 if quick else 3, tmp)
-        res["budgets"] = budgets(quick, 1 if quick else 3, tmp, res["scaling"])
+        res["plan"] = plan_panel(quick)
+        res["budgets"] = budgets(quick, 1 if quick else 3, tmp, res["scaling"], res["plan"])
     table = io.StringIO()
     w = csv.writer(table, lineterminator="\n")
     w.writerow(["section", "key", "value"])

@@ -11,7 +11,8 @@ base and top share a hinge edge, so modules two or more apart meet there by
 construction; shrunk by the thickness, they come apart (0.75 mm at the
 default), and what still overlaps is a boom passing through itself. Measured
 on every 3- and 4-module sequence: no contact; nine equal bends (a full turn
-about the hinge, 9 x 41.8 deg): modules 1 and 9 overlap.
+about the hinge, 9 x 41.8 deg): modules 1 and 9 overlap; five (209 deg) with
+a module before and after them: those two overlap.
 
 Modules next to each other share an interface and are not tested; every
 other pair is. A pair is clear when a plane separates the two bodies: tried
@@ -130,6 +131,23 @@ def clearance(frames: np.ndarray, length: float, thickness: float,
         return pr, np.zeros(0), np.zeros(0)
     lower, upper = gaps(body[pr[:, 0]], body[pr[:, 1]], _axes(frames, pr), exact=exact)
     return pr, lower, upper
+
+
+def least(frames: np.ndarray, length: float, thickness: float) -> np.ndarray:
+    """(K, m + 1, 4, 4) frames of K booms -> (K,) each boom's least pair bound (<= 0: contact).
+
+    Decides contact, as the search does (the iteration runs only where no
+    trial axis separates); for the figure reported use :func:`clearance`.
+    """
+    k, m = frames.shape[0], frames.shape[1] - 1
+    pr = pairs(m)
+    if not len(pr):
+        return np.full(k, np.inf)
+    body = cores(frames, length, thickness)  # (K, m, 6, 3)
+    axes = _axes(frames, pr)  # (K, P, 3, 3)
+    lower, _ = gaps(body[:, pr[:, 0]].reshape(-1, 6, 3), body[:, pr[:, 1]].reshape(-1, 6, 3),
+                    axes.reshape(-1, 3, 3))
+    return lower.reshape(k, -1).min(1)
 
 
 def touches_new(frames: np.ndarray, length: float, thickness: float) -> np.ndarray:

@@ -35,7 +35,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .contact import clearance, touches_new
+from .contact import clearance, least, touches_new
 from .table1 import STATES, state_transform, table1
 
 #: Partial booms whose end frames agree to this many L (and their arc lengths) are one.
@@ -45,8 +45,8 @@ EXHAUSTIVE_MAX = 7
 #: The in-plane exact search up to this many modules.
 INPLANE_MAX = 12
 #: Default beam and the --quality beam.
-BEAM = 128
-QUALITY_BEAM = 1024
+BEAM = 32
+QUALITY_BEAM = 256
 #: Rotations tried as the first guess of --align free.
 FREE_STARTS = 256
 #: A planar target: every point this close to a bending plane (in L).
@@ -84,10 +84,11 @@ def model(beta_deg: float, length_mm: float, thickness_mm: float) -> Model:
 
 @dataclass(frozen=True)
 class Curve:
-    """A target polyline by arc length: points (N, 3) mm, cumulative lengths (N,)."""
+    """A target polyline by arc length: points (N, 3) mm, cumulative lengths (N,), unit directions (N - 1, 3)."""
 
     points: np.ndarray
     s: np.ndarray
+    unit: np.ndarray
 
     @property
     def length(self) -> float:
@@ -95,11 +96,9 @@ class Curve:
 
     def at(self, sigma: np.ndarray) -> np.ndarray:
         """Points at arc lengths ``sigma`` (any shape), clamped to the ends: (..., 3)."""
-        sigma = np.clip(sigma, 0.0, self.length)
-        j = np.clip(np.searchsorted(self.s, sigma, side="right") - 1, 0, len(self.s) - 2)
-        seg = self.s[j + 1] - self.s[j]
-        u = np.where(seg > 0, (sigma - self.s[j]) / np.where(seg > 0, seg, 1.0), 0.0)
-        return self.points[j] + u[..., None] * (self.points[j + 1] - self.points[j])
+        sigma = np.minimum(np.maximum(sigma, 0.0), self.s[-1])
+        j = np.minimum(np.searchsorted(self.s, sigma, side="right") - 1, len(self.s) - 2)
+        return self.points[j] + (sigma - self.s[j])[..., None] * self.unit[j]
 
 
 def curve(points) -> Curve:
@@ -107,8 +106,12 @@ def curve(points) -> Curve:
     p = np.asarray(points, float)
     keep = np.concatenate([[True], np.linalg.norm(np.diff(p, axis=0), axis=1) > 0])
     p = p[keep]
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
-    return Curve(p, s)
+    if len(p) == 1:  # one distinct point: a curve of no length (the boundary refuses these)
+        p = np.vstack([p, p])
+    seg = np.diff(p, axis=0)
+    ln = np.linalg.norm(seg, axis=1)
+    s = np.concatenate([[0.0], np.cumsum(ln)])
+    return Curve(p, s, seg / np.where(ln > 0, ln, 1.0)[:, None])
 
 
 @dataclass(frozen=True)
@@ -121,6 +124,7 @@ class Found:
     method: str
     beam: int | None
     optimal: bool | None
+    axis_look: bool = False
 
 
 # ----------------------------------------------------------------------------- the searches
@@ -144,6 +148,10 @@ def _grow(mdl: Model, tgt: Curve, frames, sigma, cost, flips, level: int, m: int
     return f, sig, cost, flips
 
 
+#: The modules ahead whose terms the look-ahead bounds (a sum of some of the terms still bounds J).
+_AHEAD = np.array([1, 2, 3, 4, 6, 8, 11, 15, 20, 27, 36, 48, 64, 85, 113, 150, 200])
+
+
 def ahead(mdl: Model, tgt: Curve, frames, sigma, level: int, m: int) -> np.ndarray:
     """A lower bound on the J still to come after ``level`` (0-based) modules: admissible, cheap.
 
@@ -151,13 +159,14 @@ def ahead(mdl: Model, tgt: Curve, frames, sigma, level: int, m: int) -> np.ndarr
     its modules' d); its target point P(s) has s <= sigma + j * d_max, and
     |c - P(s)| - (s - sigma) only falls as s grows (P is by arc length), so
     its term is at least max(0, |c - P(sigma + j d_max)| - j d_max)^2; the tip
-    term likewise against P(S).
+    term likewise against P(S). Only the modules in _AHEAD are counted,
+    which keeps it a bound and its cost logarithmic in what is left.
     """
     left = m - 1 - level
     if left <= 0:
         return np.zeros(len(frames))
     c = frames[:, :3, 3]
-    reach = float(mdl.d_mm.max()) * np.arange(1, left + 1)
+    reach = float(mdl.d_mm.max()) * _AHEAD[_AHEAD <= left]
     far = np.linalg.norm(c[:, None] - tgt.at(sigma[:, None] + reach[None]), axis=2) - reach[None]
     tip = np.linalg.norm(c - tgt.points[-1], axis=1) - reach[-1]
     return (np.maximum(far, 0.0) ** 2).sum(1) + np.maximum(tip, 0.0) ** 2
@@ -217,9 +226,13 @@ def exhaustive(mdl: Model, tgt: Curve, m: int, start: np.ndarray, tail: int = 5)
 
 
 def beam(mdl: Model, tgt: Curve, m: int, width: int, start: np.ndarray, avoid_contact: bool = False,
-         allowed: np.ndarray | None = None, bound: float = math.inf) -> Found | None:
+         allowed: np.ndarray | None = None, bound: float = math.inf, axis_look: bool = False) -> Found | None:
     """Beam search from the base: keep the ``width`` best partial booms at every module.
 
+    Partial booms are ranked by their J so far plus :func:`ahead`'s bound on
+    the rest; with ``axis_look`` also by how far one module on along the
+    boom's axis lands from the target (which helps where the target runs
+    on smoothly and misleads at sharp corners: :func:`search` runs both).
     With ``avoid_contact`` a partial boom whose new module touches an earlier
     one (contact.py) is dropped. With a finite ``bound`` and an unlimited
     width it is branch and bound: partial booms at or above the bound are
@@ -236,6 +249,11 @@ def beam(mdl: Model, tgt: Curve, m: int, width: int, start: np.ndarray, avoid_co
         parent = np.repeat(np.arange(len(frames)), len(allowed))
         state = np.tile(allowed, len(frames))
         rank = c + ahead(mdl, tgt, f, sig, level, m)  # what a partial boom costs at least, in the end
+        if axis_look and math.isinf(bound) and level < m - 1:
+            # the way the boom points: one mean module on along its axis, against the target there
+            # (not a bound, so branch and bound leaves it out)
+            dbar = float(mdl.d_mm.mean())
+            rank = rank + ((f[:, :3, 3] + f[:, :3, 2] * dbar - tgt.at(sig + dbar)) ** 2).sum(1)
         keep = np.flatnonzero(rank < bound) if math.isfinite(bound) else np.arange(len(c))
         if not len(keep):
             return None
@@ -261,7 +279,20 @@ def beam(mdl: Model, tgt: Curve, m: int, width: int, start: np.ndarray, avoid_co
         frames, sigma, cost, flips = f[keep], sig[keep], c[keep], fl[keep]
         history = np.concatenate([history[parent[keep]], state[keep][:, None]], axis=1)
     exact = math.isfinite(bound) and width >= 8 ** m
-    return Found(history[0], float(cost[0]), int(flips[0]), "beam", width, True if exact else None)
+    return Found(history[0], float(cost[0]), int(flips[0]), "beam", width, True if exact else None, axis_look)
+
+
+def scores(mdl: Model, tgt: Curve, seqs: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """J and pops from ``start`` of many sequences (n, m) at once."""
+    n, m = seqs.shape
+    frames = np.broadcast_to(np.eye(4), (n, 4, 4))
+    sigma, cost = np.zeros(n), np.zeros(n)
+    for level in range(m):
+        frames = np.matmul(frames, mdl.transforms[seqs[:, level]])
+        sigma = sigma + mdl.d_mm[seqs[:, level]]
+        cost = cost + ((frames[:, :3, 3] - tgt.at(sigma)) ** 2).sum(1)
+    cost = cost + ((frames[:, :3, 3] - tgt.points[-1]) ** 2).sum(1)
+    return cost, _popcount(seqs ^ start[None]).sum(1)
 
 
 def objective(mdl: Model, tgt: Curve, states: np.ndarray) -> float:
@@ -395,34 +426,50 @@ def figures(mdl: Model, tgt: Curve, states: np.ndarray) -> dict:
 def flips(mdl: Model, start: np.ndarray, states: np.ndarray) -> tuple[list, bool, float]:
     """An order of single pops from ``start`` to ``states`` with no self-contact on the way.
 
-    Greedy: from the base, the first remaining flip whose shape is clear;
-    an order that would collide is passed over and tried again later.
+    The pops from the base first, every intermediate shape tested at once;
+    where one touches, greedy from there: the first remaining pop whose shape
+    is clear, an order that would collide passed over and tried again later.
 
     Returns:
-        ([(module, rhombus, "out"|"in"), ...], every step clear, the least clearance on the way in mm).
+        ([(module, rhombus, "out"|"in"), ...], every step clear, the least bound on the way in mm).
     """
     bits = np.array([[int(ch) for ch in STATES[s]] for s in start])
     goal = np.array([[int(ch) for ch in STATES[s]] for s in states])
-    todo = [tuple(x) for x in np.argwhere(bits != goal)]
-    out, clear, least = [], True, math.inf
+    todo = [tuple(int(v) for v in x) for x in np.argwhere(bits != goal)]
+    out, clear, least_seen = [], True, math.inf
     while todo:
+        path = [bits]
+        for mod, j in todo:  # the rest in order from the base, all at once
+            nxt = path[-1].copy()
+            nxt[mod, j] ^= 1
+            path.append(nxt)
+        lower = least(np.array([chain_frames(mdl, _indices(b)) for b in path[1:]]), mdl.length_mm,
+                      mdl.thickness_mm)
+        bad = np.flatnonzero(lower <= 0)
+        ok = len(todo) if not bad.size else int(bad[0])
+        for step in range(ok):
+            mod, j = todo[step]
+            out.append((mod + 1, RHOMBI[j], "out" if path[step + 1][mod, j] else "in"))
+        least_seen = min(least_seen, float(lower[:ok].min(initial=math.inf)))
+        bits, todo = path[ok], todo[ok:]
+        if not todo:
+            break
+        # the next pop in order touches: the first later one that does not, else take it anyway
+        trials = []
         for k, (mod, j) in enumerate(todo):
-            trial = bits.copy()
-            trial[mod, j] ^= 1
-            lower = _clearance(mdl, _indices(trial))
-            if lower > 0:
-                break
-        else:
-            k, (mod, j) = 0, todo[0]
-            trial = bits.copy()
-            trial[mod, j] ^= 1
-            lower = _clearance(mdl, _indices(trial))
-            clear = False
-        least = min(least, lower)
-        bits = trial
-        out.append((int(mod) + 1, RHOMBI[j], "out" if bits[mod, j] else "in"))
-        todo.pop(k)
-    return out, clear, least
+            t = bits.copy()
+            t[mod, j] ^= 1
+            trials.append(t)
+        lower = least(np.array([chain_frames(mdl, _indices(t)) for t in trials]), mdl.length_mm,
+                      mdl.thickness_mm)
+        good = np.flatnonzero(lower > 0)
+        k = int(good[0]) if good.size else 0
+        clear = clear and bool(good.size)
+        mod, j = todo.pop(k)
+        bits = trials[k]
+        least_seen = min(least_seen, float(lower[k]))
+        out.append((mod + 1, RHOMBI[j], "out" if bits[mod, j] else "in"))
+    return out, clear, least_seen
 
 
 def _indices(bits: np.ndarray) -> np.ndarray:
@@ -487,10 +534,19 @@ def suggest_modules(mdl: Model, tgt: Curve, fewest: int) -> tuple[int, float]:
     return best[1], best[0]
 
 
+def search(mdl: Model, tgt: Curve, m: int, width: int, start: np.ndarray, avoid_contact: bool = False) -> Found:
+    """The better of two beams of ``width``, one ranking by the bound alone, one by the axis too."""
+    runs = [beam(mdl, tgt, m, width, start, avoid_contact, axis_look=look) for look in (False, True)]
+    runs = [r for r in runs if r is not None]
+    if not runs:
+        return None
+    return min(runs, key=lambda r: (r.objective, r.flips))
+
+
 def _search(mdl: Model, tgt: Curve, m: int, width: int, start: np.ndarray, exact: bool) -> Found:
     if exact and m <= EXHAUSTIVE_MAX:
         return exhaustive(mdl, tgt, m, start)
-    return beam(mdl, tgt, m, width, start)
+    return search(mdl, tgt, m, width, start)
 
 
 def _moved(points: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -573,7 +629,7 @@ def plan(mdl: Model, points: np.ndarray, modules: int | None = None, align: str 
     found, tgt = solve(transform)
     converged = True
     if found.method == "beam":
-        wide = beam(mdl, tgt, m, 8 * width, begin)
+        wide = beam(mdl, tgt, m, 8 * width, begin, axis_look=found.axis_look)  # the ranking that won
         if (wide.objective, wide.flips) < (found.objective * (1 - 1e-9), found.flips):
             found, converged = wide, False
     if m <= INPLANE_MAX and found.method != "exhaustive" and found.objective > 0:
@@ -583,7 +639,7 @@ def plan(mdl: Model, points: np.ndarray, modules: int | None = None, align: str 
     lower = _clearance(mdl, found.states, exact=True)
     optimal = found.optimal
     if lower <= 0:
-        free = beam(mdl, tgt, m, min(8 ** m, max(2 * width, 256)), begin, avoid_contact=True)
+        free = search(mdl, tgt, m, min(8 ** m, max(2 * width, 128)), begin, avoid_contact=True)
         if free is not None and _clearance(mdl, free.states, exact=True) > 0:
             warnings.append(f"the closest plan (J = {found.objective:.4g} mm^2) passes the boom through itself; "
                             f"this is the closest that does not")
