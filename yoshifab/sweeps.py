@@ -303,6 +303,14 @@ def _done(rows_path: Path) -> dict[str, dict]:
     return out
 
 
+def warm_up() -> None:
+    """Import what a case needs (a Dask worker starts empty; a forked pool worker has it already)."""
+    import shapely  # noqa: F401
+
+    from . import bounds, metrics, pattern, pipeline  # noqa: F401
+    from .kinematics import hinge, popout  # noqa: F401
+
+
 def _executor(kind: str, jobs: int, scheduler: str | None):
     if kind == "dask" or scheduler:
         try:
@@ -312,9 +320,12 @@ def _executor(kind: str, jobs: int, scheduler: str | None):
                              "pip install 'yoshifab[sweep]', or use --executor process") from None
 
         if scheduler:
-            return Client(scheduler), None
-        cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None)
-        return Client(cluster), cluster
+            client, cluster = Client(scheduler), None
+        else:
+            cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None)
+            client = Client(cluster)
+        client.run(warm_up)  # every worker imports what a case needs now, not inside the first chunk
+        return client, cluster
     if kind == "process":
         from concurrent.futures import ProcessPoolExecutor
 
@@ -326,7 +337,8 @@ def _executor(kind: str, jobs: int, scheduler: str | None):
 
 def run(cases: list[dict], merged: dict, folder: Path, metrics_only: bool = True, write: bool = False,
         jobs: int | None = None, executor: str = "process", scheduler: str | None = None,
-        progress: bool = True, stop_after: int | None = None) -> list[dict]:
+        progress: bool = True, stop_after: int | None = None, timings: dict | None = None,
+        chunk: int | None = None) -> list[dict]:
     """Run every case not yet in ``folder/rows.jsonl``; return all rows by case.
 
     Rows are matched to cases by their key (:func:`case_key`), never by
@@ -335,16 +347,21 @@ def run(cases: list[dict], merged: dict, folder: Path, metrics_only: bool = True
     Args:
         stop_after: stop once this many new rows are in (tests use it to
             interrupt a sweep as a kill would).
+        chunk: cases per worker task (default: sized from the first cases' measured cost).
+        timings: filled with ``startup_s`` (the executor) and ``run_s`` (the
+            cases, once it is up), for the benchmarks.
 
     Raises:
         ParamError: ``folder`` holds the rows of a different sweep.
     """
     jobs = jobs or os.cpu_count() or 1
+    t0 = time.perf_counter()
     want = definition(cases, merged, metrics_only, write)
     keys = [case_key(merged, c, metrics_only) for c in cases]
     if folder.exists():
         _check_definition(folder, want)  # before any worker starts: a refused resume costs nothing
     pool, cluster = _executor("serial" if jobs == 1 and executor == "process" else executor, jobs, scheduler)
+    t1 = time.perf_counter()
     folder.mkdir(parents=True, exist_ok=True)  # only once the executor exists: a refused run writes nothing
     _check_definition(folder, want)
     rows_path = folder / "rows.jsonl"
@@ -357,7 +374,7 @@ def run(cases: list[dict], merged: dict, folder: Path, metrics_only: bool = True
         with open(rows_path, "a") as out:
             if rows_path.stat().st_size and not rows_path.read_bytes().endswith(b"\n"):
                 out.write("\n")  # end a line torn by a kill, so the next row starts clean
-            for row in _results(pool, todo):
+            for row in _results(pool, todo, jobs, chunk):
                 out.write(json.dumps(row, sort_keys=True) + "\n")  # one line, one write: a kill tears at most it
                 out.flush()
                 done[row["key"]] = row
@@ -367,6 +384,8 @@ def run(cases: list[dict], merged: dict, folder: Path, metrics_only: bool = True
                 if stop_after is not None and new >= stop_after:
                     break
     finally:
+        if timings is not None:
+            timings.update(startup_s=t1 - t0, run_s=time.perf_counter() - t1)
         if bar:
             bar[0].stop()
         if pool is not None:
@@ -376,20 +395,50 @@ def run(cases: list[dict], merged: dict, folder: Path, metrics_only: bool = True
     return [{**done[k], "case": i} for i, k in enumerate(keys) if k in done]
 
 
-def _results(pool, todo):
-    if pool is None:
+#: A worker's task runs cases for about this long: scheduler and pickling costs
+#: (a Dask round trip is milliseconds) stay a few per cent of it.
+TASK_SECONDS = 0.5
+#: Chunks per worker at least, so the last ones balance.
+CHUNKS_PER_WORKER = 4
+
+
+def run_chunk(jobs: list[tuple]) -> list[dict]:
+    """A worker's task: a partition of cases, run in turn."""
+    return [run_case(job) for job in jobs]
+
+
+def chunk_size(seconds_per_case: float, cases: int, workers: int) -> int:
+    """Cases per task from the measured per-case cost: about TASK_SECONDS of work, and at least
+    CHUNKS_PER_WORKER tasks a worker while there are cases enough."""
+    by_cost = max(1, int(TASK_SECONDS / max(seconds_per_case, 1e-6)))
+    by_balance = max(1, math.ceil(cases / (CHUNKS_PER_WORKER * max(workers, 1))))
+    return min(by_cost, by_balance)
+
+
+def _results(pool, todo, workers: int = 1, chunk: int | None = None):
+    """Rows as they finish. The first two cases run here, timed (the first also pays for warming
+    up): the faster sizes the chunks sent out."""
+    if pool is None or not todo:
         yield from map(run_case, todo)
-    elif hasattr(pool, "gather"):  # dask
+        return
+    cost = math.inf
+    for job in todo[:2]:
+        t = time.perf_counter()
+        yield run_case(job)
+        cost = min(cost, time.perf_counter() - t)
+    rest = todo[2:]
+    size = chunk or chunk_size(cost, len(rest), workers)
+    chunks = [rest[i:i + size] for i in range(0, len(rest), size)]
+    if hasattr(pool, "gather"):  # dask
         from dask.distributed import as_completed
 
-        for fut in as_completed(pool.map(run_case, todo, pure=False)):
-            yield fut.result()
+        for fut in as_completed(pool.map(run_chunk, chunks, pure=False)):
+            yield from fut.result()
     else:
         from concurrent.futures import as_completed
 
-        futures = [pool.submit(run_case, job) for job in todo]
-        for fut in as_completed(futures):
-            yield fut.result()
+        for fut in as_completed([pool.submit(run_chunk, c) for c in chunks]):
+            yield from fut.result()
 
 
 def _progress(total: int, already: int):
