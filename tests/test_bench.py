@@ -38,3 +38,11 @@ def test_quick_bench(tmp_path):
         assert all(e >= 0 for e in errs) and suite["targets"] >= 3
     assert plan["small"]["reference"] == "exhaustive optimum" and plan["recovery"]["max_error_L"] < 1e-6
     assert "plan, 28 modules, default (s)" in names
+    # the speed issue's figures: the floor measured against the build, where the time goes, sweep throughput
+    fl = res["floor"]
+    assert fl["modules"] == 36 and fl["floor_s"] > 0 and fl["ratio"] == fl["yoshifab_s"] / fl["floor_s"]
+    assert all(set(r["stages_s"]) >= {"regions", "solids", "checks", "3mf"} for r in res["scaling"])
+    execs = {(r["executor"], r["workers"]) for r in res["sweep"]}
+    assert {("process", 2), ("dask", 2), ("serial", 1)} <= execs and all(r["running"] > 0 for r in res["sweep"])
+    for name in ("stages.png", "sweep.png"):
+        assert (tmp_path / name).stat().st_size > 1000

@@ -32,9 +32,10 @@ import numpy as np
 
 from .export.png import figure_png
 
-#: The project's targets (build issue, sweep issue).
+#: The project's targets (the build and sweep issues; the speed issue's 0.4 / 0.6 s and ratio 2).
 BUDGETS = {
-    "whole build, 3 modules (s)": ("le", 0.6), "whole build, 36 modules (s)": ("le", 0.8),
+    "whole build, 3 modules (s)": ("le", 0.4), "whole build, 36 modules (s)": ("le", 0.6),
+    "whole build / floor, 36 modules (ratio)": ("le", 2.0),
     "whole build, 28 modules in 4 segments (s)": ("le", 1.5),
     "geometry, 3 modules (s)": ("le", 0.06), "geometry, 36 modules (s)": ("le", 0.3),
     "sweep metrics-only (cases/s)": ("ge", 200.0), "sweep full builds (cases/s)": ("ge", 5.0),
@@ -141,12 +142,102 @@ def solver(beta_deg: float = 36.0) -> list[dict]:
 
 
 def scaling(modules_list, repeat: int, tmp: str) -> list[dict]:
+    """Whole command, peak memory and the report's time per stage (of the last run) per length."""
     rows = []
     exe = [sys.executable, "-m", "yoshifab.cli", "build", "--out", tmp, "--segments", "1"]  # one sheet, any length
     for m in modules_list:
-        dt, rss = whole_process([*exe, "--modules", str(m)], repeat)
-        rows.append({"modules": m, "facets": 12 * m, "whole_s": dt, "peak_rss_mib": rss})
+        dt, rss = whole_process([*exe, "--modules", str(m), "--name", f"scale-{m}"], repeat)
+        stages = json.loads((Path(tmp) / f"scale-{m}" / "report.json").read_text())["timings_s"]
+        rows.append({"modules": m, "facets": 12 * m, "whole_s": dt, "peak_rss_mib": rss, "stages_s": stages})
     return rows
+
+
+def _floor_script() -> Path:
+    return Path(__file__).with_name("floor.py")
+
+
+def floor(modules: int, repeat: int, tmp: str) -> dict:
+    """yoshifab build against the plain numpy + shapely floor (floor.py), interleaved, medians."""
+    import importlib.util
+
+    from .params import default_params
+    from .pipeline import build
+
+    spec = importlib.util.spec_from_file_location("yoshifab_floor", _floor_script())
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    b = build(default_params(modules=modules), patterns=False)
+    slabs = Path(tmp) / f"slabs-{modules}.npz"
+    mod.dump(b.regions.layers(b.params), slabs)
+    ours, base = [], []
+    exe = [sys.executable, "-m", "yoshifab.cli", "build", "--out", tmp, "--segments", "1", "--modules", str(modules)]
+    for _ in range(repeat):
+        ours.append(whole_process(exe, 1)[0])
+        base.append(whole_process([sys.executable, str(_floor_script()), str(slabs), str(Path(tmp) / "floor")], 1)[0])
+    y, f = statistics.median(ours), statistics.median(base)
+    return {"modules": modules, "yoshifab_s": y, "floor_s": f, "ratio": y / f}
+
+
+def sweep_rate(cases, metrics_only, jobs, executor="process", chunk=None):
+    from .sweeps import make_params_profile, run
+
+    merged = make_params_profile("table2", {})
+    with tempfile.TemporaryDirectory() as tmp:
+        tm = {}
+        rows = run(cases, merged, Path(tmp), metrics_only=metrics_only, jobs=jobs, executor=executor,
+                   progress=False, timings=tm, chunk=chunk)
+    return {"running": len(rows) / tm["run_s"], "whole": len(rows) / (tm["run_s"] + tm["startup_s"]),
+            "startup_s": tm["startup_s"], "ok": sum(r["status"] in ("pass", "warn", "fail") for r in rows)}
+
+
+def sweep_scan(metrics, full, chunks=(1, 4, 16, 64, None), quick: bool = False):
+    """Every executor, worker count and chunk size on the metrics-only cases; auto on the full builds.
+    ``quick`` leaves out one Dask worker (a cluster's start-up a run)."""
+    rows = []
+    for executor in ("process", "dask"):
+        for jobs in (1, 2):
+            if (executor == "process" or quick) and jobs == 1:
+                continue  # one process worker runs in the parent: no pool, no chunks
+            for chunk in chunks:
+                rows.append({"depth": "metrics-only", "executor": executor, "workers": jobs,
+                             "chunk": chunk or "auto", "cases": len(metrics), **sweep_rate(metrics, True, jobs, executor, chunk)})
+        rows.append({"depth": "full build", "executor": executor, "workers": 2, "chunk": "auto", "cases": len(full),
+                     **sweep_rate(full, False, 2, executor)})
+    rows.append({"depth": "metrics-only", "executor": "serial", "workers": 1, "chunk": "-", "cases": len(metrics),
+                 **sweep_rate(metrics, True, 1)})
+    return rows
+
+
+def sweep_chart(rows):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.4), dpi=100)
+    for (executor, jobs), style in ((("process", 2), "o-"), (("dask", 1), "s--"), (("dask", 2), "s-")):
+        pts = [r for r in rows if r["depth"] == "metrics-only" and r["executor"] == executor
+               and r["workers"] == jobs and r["chunk"] != "auto"]
+        if pts:
+            ax.semilogx([r["chunk"] for r in pts], [r["running"] for r in pts], style,
+                        label=f"{'process pool' if executor == 'process' else 'Dask LocalCluster'}, {jobs} worker(s)")
+    serial = next(r for r in rows if r["executor"] == "serial")
+    ax.axhline(serial["running"], color="grey", ls=":", label="serial (one core)")
+    ax.set_xlabel("cases per worker task (chunk)")
+    ax.set_ylabel("metrics-only cases/s (running)")
+    ax.set_title("sweep throughput against chunk size")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def _sweep_cases(count: int, full: int):
+    from .sweeps import grid
+
+    side = max(2, int(math.ceil(math.sqrt(count))))
+    metrics = grid({"beta_deg": list(np.linspace(31.72, 44, side).round(4)),
+                    "length_mm": list(np.linspace(30, 90, side).round(3))})[:count]
+    return metrics, grid({"beta_deg": list(np.linspace(31.72, 44, full).round(4))})
 
 
 def _sweep_rate(metrics_only: bool, count: int) -> float:
@@ -184,7 +275,7 @@ def plan_panel(quick: bool) -> dict:
             "beam_plans": B.beam_plans((5,) if quick else (5, 6, 7), 3 if quick else 4)}
 
 
-def budgets(quick: bool, repeat: int, tmp: str, scale_rows: list[dict], plan: dict) -> list[dict]:
+def budgets(quick: bool, repeat: int, tmp: str, scale_rows: list[dict], plan: dict, floor_row: dict) -> list[dict]:
     measured = {"plan, 28 modules, default (s)": plan["default"]["median_s"],
                 "plan, 28 modules, --quality (s)": plan["quality"]["median_s"],
                 "plan, chain-made 28-module target recovered, search (s)": plan["recovery"]["max_s"],
@@ -197,6 +288,7 @@ def budgets(quick: bool, repeat: int, tmp: str, scale_rows: list[dict], plan: di
         measured[f"geometry, {m} modules (s)"] = _geometry(m, repeat)
     # the paper's meter-scale boom: 4 bed-sized segments and every output
     measured["whole build, 28 modules in 4 segments (s)"] = whole_process([*exe, "--modules", "28"], repeat)[0]
+    measured["whole build / floor, 36 modules (ratio)"] = floor_row["ratio"]
     measured["sweep metrics-only (cases/s)"] = _sweep_rate(True, 20 if quick else 200)
     measured["sweep full builds (cases/s)"] = _sweep_rate(False, 6 if quick else 20)
     rows = []
@@ -291,7 +383,38 @@ def _charts(res: dict) -> dict[str, bytes]:
     from .plan_bench import chart
 
     out["plan.png"] = figure_png(chart(res["plan"]["small"], res["plan"]["big"]))
+    out["stages.png"] = figure_png(stages_chart(res["scaling"]))
+    out["sweep.png"] = figure_png(sweep_chart(res["sweep"]))
     return out
+
+
+#: The report's stages, in the order a build runs them.
+STAGES = ("layout", "regions", "solids", "checks", "stl", "3mf", "pattern")
+
+
+def stages_chart(rows: list[dict]):
+    """The whole command's time per stage, stacked, per boom length (the rest: start-up, files, CLI)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.4), dpi=100)
+    x = np.arange(len(rows))
+    bottom = np.zeros(len(rows))
+    for stage in STAGES:
+        h = np.array([r["stages_s"].get(stage, 0.0) for r in rows])
+        ax.bar(x, h, bottom=bottom, label=stage)
+        bottom += h
+    rest = np.array([r["whole_s"] for r in rows]) - bottom
+    ax.bar(x, rest, bottom=bottom, color="lightgrey", label="start-up, writing, the rest")
+    ax.set_xticks(x, [str(r["modules"]) for r in rows])
+    ax.set_xlabel("modules (one sheet)")
+    ax.set_ylabel("s (whole yoshifab build command)")
+    ax.set_title("where a build's time goes")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    return fig
 
 
 def run_bench(out: Path, quick: bool = False) -> dict:
@@ -306,11 +429,14 @@ def run_bench(out: Path, quick: bool = False) -> dict:
         res["solver"] = solver()
         res["scaling"] = scaling([1, 3] if quick else [1, 3, 10, 36, 100], 1 if quick else 3, tmp)
         res["plan"] = plan_panel(quick)
-        res["budgets"] = budgets(quick, 1 if quick else 3, tmp, res["scaling"], res["plan"])
+        res["floor"] = floor(36, 1 if quick else 5, tmp)
+        res["sweep"] = sweep_scan(*_sweep_cases(40 if quick else 200, 4 if quick else 12),
+                                  chunks=(1, 16, None) if quick else (1, 4, 16, 64, None), quick=quick)
+        res["budgets"] = budgets(quick, 1 if quick else 3, tmp, res["scaling"], res["plan"], res["floor"])
     table = io.StringIO()
     w = csv.writer(table, lineterminator="\n")
     w.writerow(["section", "key", "value"])
-    for section in ("tessellation", "methods", "solver", "scaling", "budgets"):
+    for section in ("tessellation", "methods", "solver", "scaling", "sweep", "budgets"):
         for i, row in enumerate(res[section]):
             for k, v in row.items():
                 w.writerow([section, f"{i}.{k}", v])
