@@ -19,7 +19,9 @@ target, the tip error (all mm), none of them the objective.
 
 Search: every one of the 8^m sequences, vectorized in chunks, for m <= 7
 (the exact baseline); above that a beam over the modules from the base,
-merging coincident partial booms, checked against a beam 8x as wide. Ties
+merging coincident partial booms, ranked by J so far plus an admissible
+bound on the rest (:func:`ahead`), a second beam also by the boom's axis
+(:func:`search` takes the better), checked against a beam 8x as wide. Ties
 are broken by fewer pops from the starting states. A planar target in one
 of the boom's three bending planes is also solved exactly over the four
 in-plane states (branch and bound, the beam's J the first bound) up to 12
@@ -553,6 +555,62 @@ def _moved(points: np.ndarray, t: np.ndarray) -> np.ndarray:
     return points @ t[:3, :3].T + t[:3, 3]
 
 
+def _aligned(mdl: Model, tgt0: Curve, solve, align: str, width: int) -> np.ndarray:
+    """The rigid motion (4, 4) applied to the target before the last search.
+
+    ``solve(transform, width, exact)`` plans for the target so moved. Spin:
+    a scan over a third of a turn (the boom is three-fold symmetric about its
+    axis) with a narrow beam, then least squares about z for the plan's
+    pairing, three rounds. Free: the spin's answer and FREE_STARTS rotations
+    spread over SO(3) (fixed seed), each with the target's start at the base,
+    scored by a narrow beam; from the best few, Kabsch rounds (the plan's
+    pairing -> the best rigid motion -> a new plan) while J falls.
+    """
+    if align == "fixed":
+        return np.eye(4)
+    base = np.eye(4)
+    base[:3, 3] = -tgt0.points[0]  # a no-op for spin, whose target starts at the base
+
+    def turned(a):
+        r = np.eye(4)
+        r[:3, :3] = _rz(a)
+        return r @ base
+
+    trials = [(solve(turned(a), max(32, width // 8), False)[0].objective, a)
+              for a in np.radians(np.arange(0.0, 120.0, 7.5))]
+    a = min(trials)[1]
+    for _ in range(3):
+        found, tgt = solve(turned(a), width, False)
+        c, q = matched(mdl, tgt, found.states)
+        a = a + best_spin(c, q)
+    if align == "spin":
+        return turned(a)
+    quat = np.random.default_rng(11).normal(size=(FREE_STARTS, 4))
+    starts = [turned(a)]
+    for qt in quat / np.linalg.norm(quat, axis=1, keepdims=True):
+        t = np.eye(4)
+        t[:3, :3] = _quaternion(qt)
+        t[:3, 3] = -t[:3, :3] @ tgt0.points[0]
+        starts.append(t)
+    scored = sorted((solve(t, 16, False)[0].objective, k) for k, t in enumerate(starts[1:], 1))
+    best = (math.inf, np.eye(4))
+    for k in [0] + [k for _, k in scored[:3]]:
+        cur = (solve(starts[k], width, False)[0].objective, starts[k])
+        for _ in range(12):
+            found, tgt = solve(cur[1], width, False)
+            c, q = matched(mdl, tgt, found.states)
+            r, tr = kabsch(c, q)
+            step = np.eye(4)
+            step[:3, :3], step[:3, 3] = r, tr
+            trial = step @ cur[1]
+            j = solve(trial, width, False)[0].objective
+            if j >= cur[0] * (1 - 1e-9):
+                break
+            cur = (j, trial)
+        best = min(best, cur, key=lambda x: x[0])
+    return best[1]
+
+
 def plan(mdl: Model, points: np.ndarray, modules: int | None = None, align: str = "fixed",
          width: int = BEAM, start: tuple[str, ...] | None = None, exhaustive_max: int = EXHAUSTIVE_MAX) -> Plan:
     """The states of every module that bring the boom closest to ``points`` (mm, from the base).
@@ -580,52 +638,7 @@ def plan(mdl: Model, points: np.ndarray, modules: int | None = None, align: str 
         tgt = curve(_moved(tgt0.points, t))
         return _search(mdl, tgt, m, w, begin, ex), tgt
 
-    transform = np.eye(4)
-    if align in ("spin", "free"):
-        base = np.eye(4)
-        base[:3, 3] = -tgt0.points[0]  # a no-op for spin, whose target starts at the base
-
-        def turned(a):
-            r = np.eye(4)
-            r[:3, :3] = _rz(a)
-            return r @ base
-
-        # the boom is three-fold symmetric about its axis: a third of a turn covers every spin
-        trials = [(solve(turned(a), max(32, width // 8), False)[0].objective, a)
-                  for a in np.radians(np.arange(0.0, 120.0, 7.5))]
-        a = min(trials)[1]
-        for _ in range(3):  # refine the turn: least squares about z for the plan's pairing
-            found, tgt = solve(turned(a), width, False)
-            c, q = matched(mdl, tgt, found.states)
-            a = a + best_spin(c, q)
-        transform = turned(a)
-    if align == "free":
-        # the spin's answer and rotations spread over SO(3) (fixed seed), each with the target's
-        # start at the base, scored by a narrow beam; Kabsch rounds from the best few
-        quat = np.random.default_rng(11).normal(size=(FREE_STARTS, 4))
-        starts = [transform]
-        for qt in quat / np.linalg.norm(quat, axis=1, keepdims=True):
-            t = np.eye(4)
-            t[:3, :3] = _quaternion(qt)
-            t[:3, 3] = -t[:3, :3] @ tgt0.points[0]
-            starts.append(t)
-        scored = sorted((solve(t, 16, False)[0].objective, k) for k, t in enumerate(starts[1:], 1))
-        best = (math.inf, np.eye(4))
-        for k in [0] + [k for _, k in scored[:3]]:
-            cur = (solve(starts[k], width, False)[0].objective, starts[k])
-            for _ in range(12):  # the plan's pairing -> the best rigid motion -> a new plan
-                found, tgt = solve(cur[1], width, False)
-                c, q = matched(mdl, tgt, found.states)
-                r, tr = kabsch(c, q)
-                step = np.eye(4)
-                step[:3, :3], step[:3, 3] = r, tr
-                trial = step @ cur[1]
-                j = solve(trial, width, False)[0].objective
-                if j >= cur[0] * (1 - 1e-9):
-                    break
-                cur = (j, trial)
-            best = min(best, cur, key=lambda x: x[0])
-        transform = best[1]
+    transform = _aligned(mdl, tgt0, solve, align, width)
     found, tgt = solve(transform)
     converged = True
     if found.method == "beam":
@@ -643,8 +656,7 @@ def plan(mdl: Model, points: np.ndarray, modules: int | None = None, align: str 
         if free is not None and _clearance(mdl, free.states, exact=True) > 0:
             warnings.append(f"the closest plan (J = {found.objective:.4g} mm^2) passes the boom through itself; "
                             f"this is the closest that does not")
-            found, optimal = free, False
-            found = replace(found, optimal=False)
+            found, optimal = replace(free, optimal=False), False
             lower = _clearance(mdl, found.states, exact=True)
         else:
             warnings.append("every plan found passes the boom through itself: no plan; fix: a target that "
@@ -656,7 +668,7 @@ def plan(mdl: Model, points: np.ndarray, modules: int | None = None, align: str 
             warnings.append(f"the fewest modules as long as the target ({m}) follow it to {rms:.1f} mm RMS; "
                             f"{better_m[0]} modules to {better_m[1]:.1f} mm in a quick search (bends shorten a "
                             f"module): give --modules {better_m[0]}")
-    pops, clear, least = flips(mdl, begin, found.states)
+    pops, clear, _ = flips(mdl, begin, found.states)
     if not clear:
         warnings.append("no order of single pops from the start avoids self-contact on the way: "
                         "the flips are listed from the base, and one step touches")
