@@ -476,7 +476,8 @@ def plan(
     beta: Annotated[Optional[str], typer.Option(help="sector angle beta, degrees, or 'golden'")] = None,
     align: Annotated[str, typer.Option(help="fixed (as given), spin (turn about the axis) or free (move and turn)")]
     = "fixed",
-    beam: Annotated[Optional[int], typer.Option(help="beam width (default 32, --quality 256; checked by one 8x as wide)")] = None,
+    beam: Annotated[Optional[int], typer.Option(
+        help="beam width (default 32, --quality 256; checked by one 8x as wide)")] = None,
     quality: Annotated[bool, typer.Option("--quality", help="a wider beam: slower, closer")] = False,
     start: Annotated[Optional[str], typer.Option("--from", help="states the pops start from (default all 000)")]
     = None,
