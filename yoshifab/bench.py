@@ -200,7 +200,8 @@ def sweep_scan(metrics, full, chunks=(1, 4, 16, 64, None), quick: bool = False):
                 continue  # one process worker runs in the parent: no pool, no chunks
             for chunk in chunks:
                 rows.append({"depth": "metrics-only", "executor": executor, "workers": jobs,
-                             "chunk": chunk or "auto", "cases": len(metrics), **sweep_rate(metrics, True, jobs, executor, chunk)})
+                             "chunk": chunk or "auto", "cases": len(metrics),
+                             **sweep_rate(metrics, True, jobs, executor, chunk)})
         rows.append({"depth": "full build", "executor": executor, "workers": 2, "chunk": "auto", "cases": len(full),
                      **sweep_rate(full, False, 2, executor)})
     rows.append({"depth": "metrics-only", "executor": "serial", "workers": 1, "chunk": "-", "cases": len(metrics),

@@ -89,8 +89,9 @@ def main() -> None:
     data = np.load(src, allow_pickle=True)
     out.mkdir(parents=True, exist_ok=True)
     for material in ("tpu", "nylon"):
-        parts = [prism(shapely.from_wkb(w), z0, z1, caps_of) for (z0, z1), w in zip(data[f"{material}_z"], data[f"{material}_wkb"])
-                 if not shapely.from_wkb(w).is_empty]
+        slabs = zip(data[f"{material}_z"], data[f"{material}_wkb"])
+        regions = [(z0, z1, shapely.from_wkb(w)) for (z0, z1), w in slabs]
+        parts = [prism(r, z0, z1, caps_of) for z0, z1, r in regions if not r.is_empty]
         (out / f"{material}.stl").write_bytes(stl(np.concatenate(parts)))
 
 
