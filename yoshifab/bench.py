@@ -193,8 +193,11 @@ def sweep_rate(cases, metrics_only, jobs, executor="process", chunk=None):
 def sweep_scan(metrics, full, chunks=(1, 4, 16, 64, None), quick: bool = False):
     """Every executor, worker count and chunk size on the metrics-only cases; auto on the full builds.
     ``quick`` leaves out one Dask worker (a cluster's start-up a run)."""
+    import importlib.util
+
     rows = []
-    for executor in ("process", "dask"):
+    have_dask = importlib.util.find_spec("dask") is not None and importlib.util.find_spec("distributed") is not None
+    for executor in ("process", "dask") if have_dask else ("process",):  # Dask is optional: pip install '.[sweep]'
         for jobs in (1, 2):
             if (executor == "process" or quick) and jobs == 1:
                 continue  # one process worker runs in the parent: no pool, no chunks
