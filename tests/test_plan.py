@@ -265,3 +265,13 @@ def test_a_target_out_of_reach_is_answered_with_a_warning():
     doc = json.loads(res.stdout)
     assert res.exit_code == 0 and doc["modules"] == 2
     assert any("is 157.1 mm long, and 2 modules reach" in w for w in doc["warnings"])
+
+
+def test_targets_too_long_for_a_plan_are_refused(tmp_path):
+    """A target that would need more than 200 modules, or an SVG path too long to sample, is exit 2."""
+    res = runner.invoke(app, ["plan", "--arc", "100000:1000"])
+    assert res.exit_code == 2 and "more than the 200 a plan may have" in res.stderr
+    svg = tmp_path / "long.svg"
+    svg.write_text('<svg xmlns="http://www.w3.org/2000/svg"><path d="M 0 0 L 0 1000000"/></svg>')
+    res = runner.invoke(app, ["plan", "--target", str(svg)])
+    assert res.exit_code == 2 and "a point each 0.5 mm" in res.stderr

@@ -412,6 +412,10 @@ def shape(
         typer.echo(f"wrote {p}")
 
 
+#: The longest boom a plan is made for (the paper's is 28 modules).
+MAX_PLAN_MODULES = 200
+
+
 def _perr(text: str):
     """A ParamError from one line 'name: what is wrong; fix: what to do'."""
     from .errors import ParamError
@@ -497,8 +501,8 @@ def plan(
     try:
         if align not in ("fixed", "spin", "free"):
             raise _perr(f"align: {align!r} is not one of fixed, spin, free; fix: e.g. --align spin")
-        if modules is not None and not 1 <= modules <= 200:
-            raise _perr(f"modules: {modules}; fix: 1 to 200 modules")
+        if modules is not None and not 1 <= modules <= MAX_PLAN_MODULES:
+            raise _perr(f"modules: {modules}; fix: 1 to {MAX_PLAN_MODULES} modules")
         if beam is not None and not 1 <= beam <= 65536:
             raise _perr(f"beam: {beam}; fix: a beam of 1 to 65536")
         beta_deg, _, L = _kinematic_params(beta, None, length)
@@ -527,6 +531,11 @@ def plan(
         _fail_input(exc)
     width = beam or (planner.QUALITY_BEAM if quality else planner.BEAM)
     mdl = planner.model(beta_deg, L, p.t1_mm + p.t2_mm + p.t3_mm)
+    if modules is None and begin is None:
+        need = planner.default_modules(mdl, planner.curve(points).length)
+        if need > MAX_PLAN_MODULES:
+            _fail_input(f"target: {planner.curve(points).length:.6g} mm long needs {need} modules of {L:g} mm, more "
+                        f"than the {MAX_PLAN_MODULES} a plan may have; fix: scale the target down, or give --modules")
     result = planner.plan(mdl, points, modules, align, width, begin)
     doc = {"target": name, "beta_deg": beta_deg, "length_mm": L, **result.to_dict()}
     doc["warnings"] = notes + doc["warnings"]

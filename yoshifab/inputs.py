@@ -427,11 +427,18 @@ def _target_svg(path: Path) -> np.ndarray:
         whole = svgelements.Path(element)
         for sub in whole.as_subpaths():
             sub = svgelements.Path(sub)
-            pts = []
+            pts, count = [], 0
             for seg in sub:
                 if isinstance(seg, svgelements.Move) or seg.start is None:
                     continue
-                n = max(2, int(math.ceil(seg.length() * scale / 0.5)) + 1)
+                length = seg.length() * scale
+                if not math.isfinite(length) or length > MAX_COORD_MM:
+                    raise _fail(path, f"has a path segment {length:g} mm long", "give the drawing in mm")
+                n = max(2, int(math.ceil(length / 0.5)) + 1)
+                count += n
+                if count > MAX_TARGET_POINTS:
+                    raise _fail(path, f"its first path is more than {MAX_TARGET_POINTS // 2} mm long (a point each "
+                                "0.5 mm)", "give a shorter path, in mm")
                 t = np.linspace(0.0, 1.0, n)
                 xy = np.array([[q.x, q.y] for q in (seg.point(v) for v in t)], float)
                 pts.append(xy if not pts else xy[1:])

@@ -378,15 +378,21 @@ def kabsch(c: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 # ----------------------------------------------------------------------------- the figures
 
-def _point_to_polyline(x: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    """Distance of each point x (n, 3) to the polyline (k, 3)."""
+def _point_to_polyline(x: np.ndarray, poly: np.ndarray, pairs: int = 1 << 20) -> np.ndarray:
+    """Distance of each point x (n, 3) to the polyline (k, 3); in chunks of points, memory bounded."""
     if len(poly) == 1:
         return np.linalg.norm(x - poly[0], axis=1)
     a, b = poly[:-1], poly[1:]
     ab = b - a
-    t = np.einsum("nsk,sk->ns", x[:, None] - a[None], ab) / np.maximum((ab * ab).sum(1), 1e-300)
-    p = a[None] + np.clip(t, 0, 1)[..., None] * ab[None]
-    return np.linalg.norm(x[:, None] - p, axis=2).min(1)
+    den = np.maximum((ab * ab).sum(1), 1e-300)
+    out = np.empty(len(x))
+    step = max(1, pairs // len(a))
+    for lo in range(0, len(x), step):
+        part = x[lo:lo + step]
+        t = np.einsum("nsk,sk->ns", part[:, None] - a[None], ab) / den
+        p = a[None] + np.clip(t, 0, 1)[..., None] * ab[None]
+        out[lo:lo + step] = np.linalg.norm(part[:, None] - p, axis=2).min(1)
+    return out
 
 
 def _resample(poly: np.ndarray, step: float) -> np.ndarray:
