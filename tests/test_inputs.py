@@ -17,6 +17,7 @@ import sys
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -258,3 +259,26 @@ def test_the_entry_point_keeps_tracebacks_from_users(monkeypatch, capsys):
     with pytest.raises(SystemExit) as exc:
         cli.main()
     assert exc.value.code == 2 and "fix:" in capsys.readouterr().err
+
+
+_TARGETS = {
+    "t.csv": b"x,y,z\n0,0,0\n0,5.5,20\n0,12,41.5\n",
+    "t.json": b'{"points": [[0, 0, 0], [0, 5.5, 20], [0, 12, 41.5]]}',
+    "t.svg": b'<svg xmlns="http://www.w3.org/2000/svg" width="60mm" height="60mm" viewBox="0 0 60 60">'
+             b'<g transform="translate(5 0)"><path d="M 10 60 L 10 30 Q 10 10 40 5"/></g></svg>',
+}
+
+
+@FUZZ
+@given(name=st.sampled_from(sorted(_TARGETS)), m=MUTATION)
+def test_mutated_plan_targets_are_read_or_refused(tmp_path, name, m):
+    """A plan target broken at random: points (N, 3), finite, at least two distinct; or the input error."""
+    from yoshifab.inputs import read_target
+
+    path = tmp_path / name
+    path.write_bytes(mutate(_TARGETS[name], *m))
+    try:
+        pts = read_target(path)
+    except InputError:
+        return
+    assert pts.ndim == 2 and pts.shape[1] == 3 and np.isfinite(pts).all() and len(pts) >= 2

@@ -418,17 +418,34 @@ def _target_svg(path: Path) -> np.ndarray:
     except Exception as exc:  # noqa: BLE001 - svgelements raises many kinds on a bad file
         raise _fail(path, f"is not an SVG svgelements can read ({type(exc).__name__}: {exc})",
                     "give an SVG with a <path>") from None
-    scale = 25.4 / 96  # svgelements works in CSS pixels (96 per inch); user units without a size are mm
-    if doc.width is None or not getattr(doc, "values", {}).get("width"):
-        scale = 1.0
+    if not isinstance(doc, svgelements.SVG):
+        raise _fail(path, "has no <svg> root element", "give an SVG with a <path d=...> (mm)")
+    # svgelements works in CSS pixels (96 per inch); user units without a size are taken as mm
+    scale = 25.4 / 96 if getattr(doc, "values", {}).get("width") else 1.0
+    try:
+        xy = _first_subpath(path, doc, scale)
+    except InputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a malformed path or shape inside a well-formed file
+        raise _fail(path, f"has a path svgelements cannot follow ({type(exc).__name__}: {exc})",
+                    "give an SVG with a <path d=...> (mm)") from None
+    if xy is None:
+        raise _fail(path, "has no path or shape with a length", "give an SVG with a <path d=...> (mm)")
+    xy = xy - xy[0]
+    # drawing x along +y, drawing up (SVG y is down) along +z
+    return np.column_stack([np.zeros(len(xy)), xy[:, 0], -xy[:, 1]])
+
+
+def _first_subpath(path: Path, doc, scale: float):
+    """(N, 2) points of the first subpath with a length, every 0.5 mm, or None."""
+    import svgelements
+
     for element in doc.elements():
         if not isinstance(element, svgelements.Shape) or isinstance(element, svgelements.SVG):
             continue
-        whole = svgelements.Path(element)
-        for sub in whole.as_subpaths():
-            sub = svgelements.Path(sub)
+        for sub in svgelements.Path(element).as_subpaths():
             pts, count = [], 0
-            for seg in sub:
+            for seg in svgelements.Path(sub):
                 if isinstance(seg, svgelements.Move) or seg.start is None:
                     continue
                 length = seg.length() * scale
@@ -443,8 +460,5 @@ def _target_svg(path: Path) -> np.ndarray:
                 xy = np.array([[q.x, q.y] for q in (seg.point(v) for v in t)], float)
                 pts.append(xy if not pts else xy[1:])
             if pts:
-                xy = np.vstack(pts) * scale
-                xy = xy - xy[0]
-                # drawing x along +y, drawing up (SVG y is down) along +z
-                return np.column_stack([np.zeros(len(xy)), xy[:, 0], -xy[:, 1]])
-    raise _fail(path, "has no path or shape with a length", "give an SVG with a <path d=...> (mm)")
+                return np.vstack(pts) * scale
+    return None
