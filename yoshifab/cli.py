@@ -532,9 +532,10 @@ def plan(
     width = beam or (planner.QUALITY_BEAM if quality else planner.BEAM)
     mdl = planner.model(beta_deg, L, p.t1_mm + p.t2_mm + p.t3_mm)
     if modules is None and begin is None:
-        need = planner.default_modules(mdl, planner.curve(points).length)
+        length_of_target = planner.curve(points).length
+        need = planner.default_modules(mdl, length_of_target)
         if need > MAX_PLAN_MODULES:
-            _fail_input(f"target: {planner.curve(points).length:.6g} mm long needs {need} modules of {L:g} mm, more "
+            _fail_input(f"target: {length_of_target:.6g} mm long needs {need} modules of {L:g} mm, more "
                         f"than the {MAX_PLAN_MODULES} a plan may have; fix: scale the target down, or give --modules")
     result = planner.plan(mdl, points, modules, align, width, begin)
     doc = {"target": name, "beta_deg": beta_deg, "length_mm": L, **result.to_dict()}

@@ -150,18 +150,23 @@ def least(frames: np.ndarray, length: float, thickness: float) -> np.ndarray:
     return lower.reshape(k, -1).min(1)
 
 
-def touches_new(frames: np.ndarray, length: float, thickness: float) -> np.ndarray:
+def touches_new(frames: np.ndarray, length: float, thickness: float, old: np.ndarray | None = None) -> np.ndarray:
     """(n, k + 1, 4, 4) frames of n booms of k modules -> (n,) bool: does module k touch modules 1..k-2?
 
     For a search that grows booms one module at a time: only the new module is
     tested. Spheres about each core reject the pairs that are far apart first.
+
+    Args:
+        old: the cores of modules 1..k-2, (n, k - 2, 6, 3), if the search keeps them
+            (they do not change as a boom grows); made from ``frames`` otherwise.
     """
     n, k = frames.shape[0], frames.shape[1] - 1
     hit = np.zeros(n, bool)
     if k < 3:
         return hit
     new = cores(frames[:, k - 1:], length, thickness)[:, 0]
-    old = cores(frames[:, :k - 1], length, thickness)  # modules 1 .. k-2 (0-based 0 .. k-3)
+    if old is None:
+        old = cores(frames[:, :k - 1], length, thickness)  # modules 1 .. k-2 (0-based 0 .. k-3)
     c_new, c_old = new.mean(1), old.mean(2)
     r_new = np.linalg.norm(new - c_new[:, None], axis=-1).max(-1)
     r_old = np.linalg.norm(old - c_old[:, :, None], axis=-1).max(-1)

@@ -37,7 +37,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .contact import clearance, least, touches_new
+from .contact import clearance, cores, least, touches_new
 from .table1 import STATES, state_transform, table1
 
 #: Partial booms whose end frames agree to this many L (and their arc lengths) are one.
@@ -246,6 +246,7 @@ def beam(mdl: Model, tgt: Curve, m: int, width: int, start: np.ndarray, avoid_co
     sigma, cost, flips = np.zeros(1), np.zeros(1), np.zeros(1, np.int64)
     history = np.zeros((1, 0), np.int64)
     trail = frames[:, None] if avoid_contact else None  # every interface frame, for the contact test
+    trail_cores = np.zeros((1, 0, 6, 3)) if avoid_contact else None  # and every module's core
     for level in range(m):
         f, sig, c, fl = _grow(mdl, tgt, frames, sigma, cost, flips, level, m, start, allowed)
         parent = np.repeat(np.arange(len(frames)), len(allowed))
@@ -268,7 +269,8 @@ def beam(mdl: Model, tgt: Curve, m: int, width: int, start: np.ndarray, avoid_co
             for lo in range(0, len(keep), max(width, 64)):
                 part = keep[lo:lo + max(width, 64)]
                 tr = np.concatenate([trail[parent[part]], f[part][:, None]], axis=1)
-                part = part[~touches_new(tr, mdl.length_mm, mdl.thickness_mm)]
+                old = trail_cores[parent[part], :max(level - 1, 0)]
+                part = part[~touches_new(tr, mdl.length_mm, mdl.thickness_mm, old)]
                 ok.append(part)
                 if sum(map(len, ok)) >= width:
                     break
@@ -278,6 +280,8 @@ def beam(mdl: Model, tgt: Curve, m: int, width: int, start: np.ndarray, avoid_co
             return None
         if avoid_contact:
             trail = np.concatenate([trail[parent[keep]], f[keep][:, None]], axis=1)
+            trail_cores = np.concatenate([trail_cores[parent[keep]],
+                                          cores(trail[:, -2:], mdl.length_mm, mdl.thickness_mm)], axis=1)
         frames, sigma, cost, flips = f[keep], sig[keep], c[keep], fl[keep]
         history = np.concatenate([history[parent[keep]], state[keep][:, None]], axis=1)
     exact = math.isfinite(bound) and width >= 8 ** m
@@ -299,10 +303,7 @@ def scores(mdl: Model, tgt: Curve, seqs: np.ndarray, start: np.ndarray) -> tuple
 
 def objective(mdl: Model, tgt: Curve, states: np.ndarray) -> float:
     """J of one sequence (indices into STATES), as the searches score it."""
-    frames = chain_frames(mdl, states)
-    sigma = np.cumsum(mdl.d_mm[states])
-    c = frames[1:, :3, 3]
-    return float(((c - tgt.at(sigma)) ** 2).sum() + ((c[-1] - tgt.points[-1]) ** 2).sum())
+    return float(scores(mdl, tgt, np.asarray(states)[None], np.zeros(len(states), np.int64))[0][0])
 
 
 def chain_frames(mdl: Model, states: np.ndarray) -> np.ndarray:
