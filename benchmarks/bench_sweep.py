@@ -15,11 +15,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
-
+from yoshifab.bench import sweep_cases
 from yoshifab.bench import sweep_chart as chart
 from yoshifab.bench import sweep_scan as scan
-from yoshifab.sweeps import grid
 
 
 def main() -> None:
@@ -28,11 +26,7 @@ def main() -> None:
     ap.add_argument("--full", type=int, default=48)
     ap.add_argument("--png", type=Path, default=None)
     a = ap.parse_args()
-    side = int(np.ceil(np.sqrt(a.cases)))
-    metrics = grid({"beta_deg": list(np.linspace(31.72, 44, side).round(4)),
-                    "length_mm": list(np.linspace(30, 90, side).round(3))})[:a.cases]
-    full = grid({"beta_deg": list(np.linspace(31.72, 44, a.full).round(4))})
-    rows = scan(metrics, full)
+    rows = scan(*sweep_cases(a.cases, a.full))
     print("| depth | executor | workers | chunk | cases | running cases/s | whole cases/s | start-up s |")
     print("|---|---|---:|---:|---:|---:|---:|---:|")
     for r in rows:

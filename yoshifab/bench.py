@@ -235,25 +235,14 @@ def sweep_chart(rows):
     return fig
 
 
-def _sweep_cases(count: int, full: int):
+def sweep_cases(count: int, full: int):
+    """``count`` metrics-only cases on a beta x L grid, as a designer sweeps, and ``full`` betas to build."""
     from .sweeps import grid
 
     side = max(2, int(math.ceil(math.sqrt(count))))
     metrics = grid({"beta_deg": list(np.linspace(31.72, 44, side).round(4)),
                     "length_mm": list(np.linspace(30, 90, side).round(3))})[:count]
     return metrics, grid({"beta_deg": list(np.linspace(31.72, 44, full).round(4))})
-
-
-def _sweep_rate(metrics_only: bool, count: int) -> float:
-    from .sweeps import grid, make_params_profile, run
-
-    side = max(2, int(math.ceil(math.sqrt(count))))  # a beta x L grid, as a designer sweeps
-    cases = grid({"beta_deg": list(np.linspace(31.72, 44, side).round(4)),
-                  "length_mm": list(np.linspace(30, 90, side).round(3))})[:count]
-    with tempfile.TemporaryDirectory() as tmp:
-        t = time.perf_counter()
-        run(cases, make_params_profile("table2", {}), Path(tmp), metrics_only, jobs=2, progress=False)
-        return count / (time.perf_counter() - t)
 
 
 def _geometry(modules: int, repeat: int) -> float:
@@ -279,7 +268,8 @@ def plan_panel(quick: bool) -> dict:
             "beam_plans": B.beam_plans((5,) if quick else (5, 6, 7), 3 if quick else 4)}
 
 
-def budgets(quick: bool, repeat: int, tmp: str, scale_rows: list[dict], plan: dict, floor_row: dict) -> list[dict]:
+def budgets(quick: bool, repeat: int, tmp: str, scale_rows: list[dict], plan: dict, floor_row: dict,
+            sweep_rows: list[dict]) -> list[dict]:
     measured = {"plan, 28 modules, default (s)": plan["default"]["median_s"],
                 "plan, 28 modules, --quality (s)": plan["quality"]["median_s"],
                 "plan, chain-made 28-module target recovered, search (s)": plan["recovery"]["max_s"],
@@ -293,8 +283,11 @@ def budgets(quick: bool, repeat: int, tmp: str, scale_rows: list[dict], plan: di
     # the paper's meter-scale boom: 4 bed-sized segments and every output
     measured["whole build, 28 modules in 4 segments (s)"] = whole_process([*exe, "--modules", "28"], repeat)[0]
     measured["whole build / floor, 36 modules (ratio)"] = floor_row["ratio"]
-    measured["sweep metrics-only (cases/s)"] = _sweep_rate(True, 20 if quick else 200)
-    measured["sweep full builds (cases/s)"] = _sweep_rate(False, 6 if quick else 20)
+    # the sweep budgets: the scan's process pool, 2 workers, chunks sized automatically, start-up included
+    pool = {r["depth"]: r["whole"] for r in sweep_rows
+            if r["executor"] == "process" and r["workers"] == 2 and r["chunk"] == "auto"}
+    measured["sweep metrics-only (cases/s)"] = pool["metrics-only"]
+    measured["sweep full builds (cases/s)"] = pool["full build"]
     rows = []
     for k, (op, target) in BUDGETS.items():
         v = measured[k]
@@ -434,9 +427,10 @@ def run_bench(out: Path, quick: bool = False) -> dict:
         res["scaling"] = scaling([1, 3] if quick else [1, 3, 10, 36, 100], 1 if quick else 3, tmp)
         res["plan"] = plan_panel(quick)
         res["floor"] = floor(36, 1 if quick else 5, tmp)
-        res["sweep"] = sweep_scan(*_sweep_cases(40 if quick else 200, 4 if quick else 12),
+        res["sweep"] = sweep_scan(*sweep_cases(40 if quick else 200, 6 if quick else 20),
                                   chunks=(1, 16, None) if quick else (1, 4, 16, 64, None), quick=quick)
-        res["budgets"] = budgets(quick, 1 if quick else 3, tmp, res["scaling"], res["plan"], res["floor"])
+        res["budgets"] = budgets(quick, 1 if quick else 3, tmp, res["scaling"], res["plan"], res["floor"],
+                                 res["sweep"])
     table = io.StringIO()
     w = csv.writer(table, lineterminator="\n")
     w.writerow(["section", "key", "value"])
