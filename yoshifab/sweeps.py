@@ -416,18 +416,20 @@ def chunk_size(seconds_per_case: float, cases: int, workers: int) -> int:
 
 
 def _results(pool, todo, workers: int = 1, chunk: int | None = None):
-    """Rows as they finish. The first two cases run here, timed (the first also pays for warming
-    up): the faster sizes the chunks sent out."""
+    """Rows as they finish, in chunks of ``chunk`` cases, or: the first two cases run here, timed
+    (the first also pays for warming up), and the faster sizes the chunks sent out."""
     if pool is None or not todo:
         yield from map(run_case, todo)
         return
-    cost = math.inf
-    for job in todo[:2]:
-        t = time.perf_counter()
-        yield run_case(job)
-        cost = min(cost, time.perf_counter() - t)
-    rest = todo[2:]
-    size = chunk or chunk_size(cost, len(rest), workers)
+    rest, size = todo, chunk
+    if size is None:  # measure the cost here, on the first two cases
+        cost = math.inf
+        for job in todo[:2]:
+            t = time.perf_counter()
+            yield run_case(job)
+            cost = min(cost, time.perf_counter() - t)
+        rest = todo[2:]
+        size = chunk_size(cost, len(rest), workers)
     chunks = [rest[i:i + size] for i in range(0, len(rest), size)]
     if hasattr(pool, "gather"):  # dask
         from dask.distributed import as_completed
