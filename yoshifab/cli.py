@@ -291,16 +291,21 @@ def _which_slicer(console, result) -> None:
 
 
 
-def _kinematic_params(beta: Optional[str], n: Optional[str], length: Optional[str]):
-    """beta, n, L validated by the strict parameter model (a beta below the
-    Golden Ratio is allowed here: the folded state still exists)."""
+def _kinematic_design(beta: Optional[str], n: Optional[str], length: Optional[str]):
+    """The default design with beta, n, L given, validated by the strict parameter model (a beta
+    below the Golden Ratio is allowed here: the folded state still exists)."""
     from .params import load_profile, make_params
 
     over = {"allow_non_metastable": True}
     for key, value in (("beta_deg", beta), ("n", n), ("length_mm", length)):
         if value is not None:
             over[key] = value
-    p = make_params(load_profile(), over)
+    return make_params(load_profile(), over)
+
+
+def _kinematic_params(beta: Optional[str], n: Optional[str], length: Optional[str]):
+    """beta, n, L of :func:`_kinematic_design`."""
+    p = _kinematic_design(beta, n, length)
     return p.beta_deg, p.n, p.length_mm
 
 
@@ -416,15 +421,6 @@ def shape(
 MAX_PLAN_MODULES = 200
 
 
-def _perr(text: str):
-    """A ParamError from one line 'name: what is wrong; fix: what to do'."""
-    from .errors import ParamError
-
-    name, _, rest = text.partition(": ")
-    message, _, fix = rest.rpartition("; fix: ")
-    return ParamError(name, message, fix)
-
-
 def _plan_target(target: Optional[Path], arc: Optional[str], letter: Optional[str]):
     """The one target given, as (points in mm, a name, notes); ParamError naming the flag otherwise."""
     from .errors import ParamError
@@ -432,8 +428,8 @@ def _plan_target(target: Optional[Path], arc: Optional[str], letter: Optional[st
 
     given = [name for name, v in (("--target", target), ("--arc", arc), ("--letter", letter)) if v is not None]
     if len(given) != 1:
-        raise _perr(f"target: {'none given' if not given else ' and '.join(given) + ' given'}; fix: give one "
-                         "of --target FILE (.csv x,y,z / .json / .svg), --arc R:ANGLE or --letter V")
+        raise ParamError("target", "none given" if not given else " and ".join(given) + " given",
+                         "give one of --target FILE (.csv x,y,z / .json / .svg), --arc R:ANGLE or --letter V")
     if target is not None:
         from .inputs import read_target
 
@@ -443,25 +439,26 @@ def _plan_target(target: Optional[Path], arc: Optional[str], letter: Optional[st
         try:
             radius, angle = float(r), float(a)
         except ValueError:
-            raise _perr(f"arc: {arc!r} is not R:ANGLE; fix: e.g. --arc 150:180 (radius mm, turn deg)") from None
+            raise ParamError("arc", f"{arc!r} is not R:ANGLE", "e.g. --arc 150:180 (radius mm, turn deg)") from None
         if not (sep and math.isfinite(radius) and 0 < radius <= 1e5 and math.isfinite(angle)
                 and 0 < angle <= 1080):
-            raise _perr(f"arc: radius {radius:g} mm, angle {angle:g} deg; fix: a radius above 0 (at most "
-                             "100 m) and a turn above 0 and at most 1080 deg, e.g. --arc 150:180")
+            raise ParamError("arc", f"radius {radius:g} mm, angle {angle:g} deg",
+                             "a radius above 0 (at most 100 m) and a turn above 0 and at most 1080 deg, "
+                             "e.g. --arc 150:180")
         return targets.arc(radius, angle), f"arc-R{radius:g}-A{angle:g}", []
     name, _, h = letter.partition(":")
     name = name.strip().upper()
     if len(name) > 1 and all(c in targets.LETTERS for c in name):
-        raise _perr(f"letter: {name!r} is {len(name)} letters; one boom draws one letter (the paper's "
-                         f"{name} is {len(name)} booms); fix: plan each, e.g. --letter {name[0]}")
+        raise ParamError("letter", f"{name!r} is {len(name)} letters; one boom draws one letter (the paper's "
+                         f"{name} is {len(name)} booms)", f"plan each, e.g. --letter {name[0]}")
     if name not in targets.LETTERS:
-        raise _perr(f"letter: {name!r} is not one of {', '.join(targets.LETTERS)}; fix: e.g. --letter V")
+        raise ParamError("letter", f"{name!r} is not one of {', '.join(targets.LETTERS)}", "e.g. --letter V")
     try:
         height = float(h) if h else 180.0
     except ValueError:
         height = math.nan
     if not (math.isfinite(height) and 0 < height <= 1e5):
-        raise _perr(f"letter: height {h!r}; fix: a height in mm above 0, e.g. --letter {name}:180")
+        raise ParamError("letter", f"height {h!r}", f"a height in mm above 0 (at most 100 m), e.g. --letter {name}:180")
     points, notes = targets.letter(name, height)
     return points, f"letter-{name}-H{height:g}", notes
 
@@ -500,23 +497,23 @@ def plan(
         _out_folder(out)
     try:
         if align not in ("fixed", "spin", "free"):
-            raise _perr(f"align: {align!r} is not one of fixed, spin, free; fix: e.g. --align spin")
+            raise ParamError("align", f"{align!r} is not one of fixed, spin, free", "e.g. --align spin")
         if modules is not None and not 1 <= modules <= MAX_PLAN_MODULES:
-            raise _perr(f"modules: {modules}; fix: 1 to {MAX_PLAN_MODULES} modules")
+            raise ParamError("modules", f"{modules}", f"1 to {MAX_PLAN_MODULES} modules")
         if beam is not None and not 1 <= beam <= 65536:
-            raise _perr(f"beam: {beam}; fix: a beam of 1 to 65536")
-        beta_deg, _, L = _kinematic_params(beta, None, length)
-        from .params import GOLDEN_BETA_DEG, load_profile, make_params
+            raise ParamError("beam", f"{beam}", "a beam of 1 to 65536")
+        p = _kinematic_design(beta, None, length)
+        beta_deg, L = p.beta_deg, p.length_mm
+        from .params import GOLDEN_BETA_DEG
 
         if beta_deg < GOLDEN_BETA_DEG:
-            raise _perr(f"beta: {beta_deg:g} deg; the pop-out states need beta >= {GOLDEN_BETA_DEG:.4f} "
-                             "(Golden Ratio); fix: --beta golden or larger")
-        p = make_params(load_profile(), {"beta_deg": beta_deg, "length_mm": L})
+            raise ParamError("beta", f"{beta_deg:g} deg; the pop-out states need beta >= {GOLDEN_BETA_DEG:.4f} "
+                             "(Golden Ratio)", "--beta golden or larger")
         points, name, notes = _plan_target(target, arc, letter)
         if align != "free" and np.linalg.norm(points[0]) > planner.BASE_TOL_MM:
-            raise _perr(f"target: starts at {np.round(points[0], 3).tolist()} mm, not at the base (0, 0, 0) "
-                             f"(within {planner.BASE_TOL_MM} mm) as --align {align} needs; fix: translate it to "
-                             "start at the origin, or --align free")
+            raise ParamError("target", f"starts at {np.round(points[0], 3).tolist()} mm, not at the base "
+                             f"(0, 0, 0) (within {planner.BASE_TOL_MM} mm) as --align {align} needs",
+                             "translate it to start at the origin, or --align free")
         begin = None
         if start is not None:
             from .kinematics.table1 import check_states
@@ -524,9 +521,9 @@ def plan(
             try:
                 begin = check_states(start.split(","))
             except ValueError as exc:
-                raise _perr(f"from: {exc}; fix: e.g. --from 000,000,000") from None
+                raise ParamError("from", f"{exc}", "e.g. --from 000,000,000") from None
             if modules is not None and len(begin) != modules:
-                raise _perr(f"from: {len(begin)} states for {modules} modules; fix: one state per module")
+                raise ParamError("from", f"{len(begin)} states for {modules} modules", "one state per module")
     except ParamError as exc:
         _fail_input(exc)
     width = beam or (planner.QUALITY_BEAM if quality else planner.BEAM)
