@@ -660,11 +660,11 @@ def plan(mdl: Model, points: np.ndarray, modules: int | None = None, align: str 
     optimal = found.optimal
     if lower <= 0:
         free = search(mdl, tgt, m, min(8 ** m, max(2 * width, 128)), begin, avoid_contact=True)
-        if free is not None and _clearance(mdl, free.states, exact=True) > 0:
+        free_lower = -math.inf if free is None else _clearance(mdl, free.states, exact=True)
+        if free_lower > 0:
             warnings.append(f"the closest plan (J = {found.objective:.4g} mm^2) passes the boom through itself; "
                             f"this is the closest that does not")
-            found, optimal = replace(free, optimal=False), False
-            lower = _clearance(mdl, found.states, exact=True)
+            found, optimal, lower = replace(free, optimal=False), False, free_lower
         else:
             warnings.append("every plan found passes the boom through itself: no plan; fix: a target that "
                             "does not cross or come back within the tube's width of itself")
