@@ -123,20 +123,27 @@ def test_metrics_only_agrees_with_full_builds(tmp_path):
             assert a[k] == pytest.approx(b[k], rel=2e-4), k  # true circles against the hole polygons
 
 
+def _batch_bytes(folder):
+    """A metrics-only sweep's rows as stored: its batch files (sweep_batches.py)."""
+    files = sorted((folder / "batches").glob("rows-*.parquet"))
+    assert files
+    return [f.read_bytes() for f in files]
+
+
 def test_resume_into_another_sweep_is_refused(tmp_path):
     """The review's scenario: beta=32,34, then beta=40,42 --resume into the same folder
     must not hand back the 32/34 rows as 40/42."""
     base = ["--metrics-only", "--jobs", "1", "--set", "modules=1", "--out", str(tmp_path), "--name", "r"]
     first = runner.invoke(app, ["sweep", "--vary", "beta=32,34", *base])
     assert first.exit_code == 0, first.output
-    rows_before = (tmp_path / "sweep-r" / "rows.jsonl").read_bytes()
+    rows_before = _batch_bytes(tmp_path / "sweep-r")
     again = runner.invoke(app, ["sweep", "--vary", "beta=40,42", "--resume", *base])
     assert again.exit_code == 2
-    assert "resume" in again.stderr and "case 0" in again.stderr and "fix:" in again.stderr
-    assert (tmp_path / "sweep-r" / "rows.jsonl").read_bytes() == rows_before  # nothing touched
+    assert "resume" in again.stderr and "axis beta_deg" in again.stderr and "fix:" in again.stderr
+    assert _batch_bytes(tmp_path / "sweep-r") == rows_before  # nothing touched
     # The same sweep resumes (and re-runs nothing); without --resume the new sweep starts afresh.
     assert runner.invoke(app, ["sweep", "--vary", "beta=32,34", "--resume", *base]).exit_code == 0
-    assert (tmp_path / "sweep-r" / "rows.jsonl").read_bytes() == rows_before
+    assert _batch_bytes(tmp_path / "sweep-r") == rows_before
     fresh = runner.invoke(app, ["sweep", "--vary", "beta=40,42", *base])
     assert fresh.exit_code == 0
     t = pq.read_table(tmp_path / "sweep-r" / "results.parquet")

@@ -38,7 +38,9 @@ BUDGETS = {
     "whole build / floor, 36 modules (ratio)": ("le", 2.0),
     "whole build, 28 modules in 4 segments (s)": ("le", 1.5),
     "geometry, 3 modules (s)": ("le", 0.06), "geometry, 36 modules (s)": ("le", 0.3),
-    "sweep metrics-only (cases/s)": ("ge", 200.0), "sweep full builds (cases/s)": ("ge", 5.0),
+    "sweep metrics-only, one core (cases/s)": ("ge", 20000.0), "sweep metrics-only, 2 workers (cases/s)": ("ge", 20000.0),
+    "sweep full builds (cases/s)": ("ge", 5.0),
+    "Dask / process pool, metrics-only (ratio)": ("ge", 0.8), "Dask / process pool, full build (ratio)": ("ge", 0.8),
     "plan, 28 modules, default (s)": ("le", 0.2), "plan, 28 modules, --quality (s)": ("le", 2.0),
     "plan, chain-made 28-module target recovered, search (s)": ("le", 0.1),
     "plan, m <= 7 beam above the exhaustive optimum (% RMS)": ("le", 0.5),
@@ -179,36 +181,49 @@ def floor(modules: int, repeat: int, tmp: str) -> dict:
 
 
 def sweep_rate(cases, metrics_only, jobs, executor="process", chunk=None):
+    """One sweep's throughput. Metrics-only cases (a ``sweep_batches.Cases``) run as array
+    math in batches of ``chunk`` cases; full builds (a list) run case by case in chunks."""
+    from . import sweep_batches as sb
     from .sweeps import make_params_profile, run
 
     merged = make_params_profile("table2", {})
     with tempfile.TemporaryDirectory() as tmp:
         tm = {}
-        rows = run(cases, merged, Path(tmp), metrics_only=metrics_only, jobs=jobs, executor=executor,
-                   progress=False, timings=tm, chunk=chunk)
-    return {"running": len(rows) / tm["run_s"], "whole": len(rows) / (tm["run_s"] + tm["startup_s"]),
-            "startup_s": tm["startup_s"], "ok": sum(r["status"] in ("pass", "warn", "fail") for r in rows)}
+        if metrics_only:
+            done = sb.run(cases, merged, Path(tmp), jobs=jobs, executor=executor, progress=False, timings=tm,
+                          batch=chunk or sb.BATCH)
+            count, ok = done["count"], sum(v for k, v in done["counts"].items() if k in ("pass", "warn", "fail"))
+        else:
+            rows = run(cases, merged, Path(tmp), metrics_only=False, jobs=jobs, executor=executor,
+                       progress=False, timings=tm, chunk=chunk)
+            count, ok = len(rows), sum(r["status"] in ("pass", "warn", "fail") for r in rows)
+    return {"running": count / tm["run_s"], "whole": count / (tm["run_s"] + tm["startup_s"]),
+            "startup_s": tm["startup_s"], "ok": ok}
 
 
-def sweep_scan(metrics, full, chunks=(1, 4, 16, 64, None), quick: bool = False):
-    """Every executor, worker count and chunk size on the metrics-only cases; auto on the full builds.
-    ``quick`` leaves out one Dask worker (a cluster's start-up a run)."""
+#: Batch sizes the sweep panel scans (cases per worker task; the default is sweep_batches.BATCH).
+BATCHES = (1024, 4096, 16384, 65536)
+
+
+def sweep_scan(metrics, full, batches=BATCHES, quick: bool = False):
+    """Every executor and worker count over the batch sizes on the metrics-only cases (array
+    math); the full builds case by case in automatic chunks. ``quick`` leaves out one Dask
+    worker (a cluster's start-up a run)."""
     import importlib.util
+
+    from .sweep_batches import BATCH
 
     rows = []
     have_dask = importlib.util.find_spec("dask") is not None and importlib.util.find_spec("distributed") is not None
-    for executor in ("process", "dask") if have_dask else ("process",):  # Dask is optional: pip install '.[sweep]'
-        for jobs in (1, 2):
-            if (executor == "process" or quick) and jobs == 1:
-                continue  # one process worker runs in the parent: no pool, no chunks
-            for chunk in chunks:
-                rows.append({"depth": "metrics-only", "executor": executor, "workers": jobs,
-                             "chunk": chunk or "auto", "cases": len(metrics),
-                             **sweep_rate(metrics, True, jobs, executor, chunk)})
-        rows.append({"depth": "full build", "executor": executor, "workers": 2, "chunk": "auto", "cases": len(full),
-                     **sweep_rate(full, False, 2, executor)})
-    rows.append({"depth": "metrics-only", "executor": "serial", "workers": 1, "chunk": "-", "cases": len(metrics),
-                 **sweep_rate(metrics, True, 1)})
+    configs = [("serial", 1), ("process", 2)] + ([("dask", 2)] + ([] if quick else [("dask", 1)]) if have_dask else [])
+    for executor, jobs in configs:  # Dask is optional: pip install '.[sweep]'
+        for size in batches:
+            rows.append({"depth": "metrics-only", "executor": executor, "workers": jobs,
+                         "chunk": "auto" if size == BATCH else size, "batch": size, "cases": metrics.count,
+                         **sweep_rate(metrics, True, jobs, "process" if executor == "serial" else executor, size)})
+        if executor != "serial":
+            rows.append({"depth": "full build", "executor": executor, "workers": 2, "chunk": "auto", "batch": None,
+                         "cases": len(full), **sweep_rate(full, False, 2, executor)})
     return rows
 
 
@@ -219,29 +234,31 @@ def sweep_chart(rows):
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4.4), dpi=100)
-    for (executor, jobs), style in ((("process", 2), "o-"), (("dask", 1), "s--"), (("dask", 2), "s-")):
-        pts = [r for r in rows if r["depth"] == "metrics-only" and r["executor"] == executor
-               and r["workers"] == jobs and r["chunk"] != "auto"]
+    styles = {("serial", 1): ("k:", "one core, no pool"), ("process", 2): ("o-", "process pool, 2 workers"),
+              ("dask", 1): ("s--", "Dask LocalCluster, 1 worker"), ("dask", 2): ("s-", "Dask LocalCluster, 2 workers")}
+    for (executor, jobs), (style, label) in styles.items():
+        pts = [r for r in rows if r["depth"] == "metrics-only" and r["executor"] == executor and r["workers"] == jobs]
         if pts:
-            ax.semilogx([r["chunk"] for r in pts], [r["running"] for r in pts], style,
-                        label=f"{'process pool' if executor == 'process' else 'Dask LocalCluster'}, {jobs} worker(s)")
-    serial = next(r for r in rows if r["executor"] == "serial")
-    ax.axhline(serial["running"], color="grey", ls=":", label="serial (one core)")
-    ax.set_xlabel("cases per worker task (chunk)")
+            ax.loglog([r["batch"] for r in pts], [r["running"] for r in pts], style, label=label)
+    ax.set_xlabel("cases per batch (a worker's task)")
     ax.set_ylabel("metrics-only cases/s (running)")
-    ax.set_title("sweep throughput against chunk size")
+    ax.set_title(f"sweep throughput against batch size ({rows[0]['cases']} cases, array math)", fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
 
 
 def sweep_cases(count: int, full: int):
-    """``count`` metrics-only cases on a beta x L grid, as a designer sweeps, and ``full`` betas to build."""
+    """About ``count`` metrics-only cases on a beta x L x d1 x t1 grid, as a designer sweeps
+    (a ``sweep_batches.Cases``), and ``full`` betas to build."""
+    from .sweep_batches import Cases
     from .sweeps import grid
 
-    side = max(2, int(math.ceil(math.sqrt(count))))
-    metrics = grid({"beta_deg": list(np.linspace(31.72, 44, side).round(4)),
-                    "length_mm": list(np.linspace(30, 90, side).round(3))})[:count]
+    side = max(2, int(round((count / 100) ** 0.5)))
+    metrics = Cases.grid({"beta_deg": list(np.linspace(31.72, 44, side).round(4)),
+                          "length_mm": list(np.linspace(30, 90, side).round(3)),
+                          "d1_mm": list(np.linspace(0.8, 1.7, 10).round(3)),
+                          "t1_mm": list(np.linspace(0.4, 1.3, 10).round(3))})
     return metrics, grid({"beta_deg": list(np.linspace(31.72, 44, full).round(4))})
 
 
@@ -284,12 +301,18 @@ def budgets(quick: bool, repeat: int, tmp: str, scale_rows: list[dict], plan: di
     measured["whole build, 28 modules in 4 segments (s)"] = whole_process([*exe, "--modules", "28"], repeat)[0]
     measured["whole build / floor, 36 modules (ratio)"] = floor_row["ratio"]
     # the sweep budgets: the scan's process pool, 2 workers, chunks sized automatically, start-up included
-    pool = {r["depth"]: r["whole"] for r in sweep_rows
-            if r["executor"] == "process" and r["workers"] == 2 and r["chunk"] == "auto"}
-    measured["sweep metrics-only (cases/s)"] = pool["metrics-only"]
-    measured["sweep full builds (cases/s)"] = pool["full build"]
+    pick = {(r["depth"], r["executor"]): r for r in sweep_rows if r["chunk"] == "auto"}
+    measured["sweep metrics-only, one core (cases/s)"] = pick[("metrics-only", "serial")]["running"]
+    measured["sweep metrics-only, 2 workers (cases/s)"] = pick[("metrics-only", "process")]["whole"]
+    measured["sweep full builds (cases/s)"] = pick[("full build", "process")]["whole"]
+    for depth in ("metrics-only", "full build"):
+        if ("metrics-only", "dask") in pick:
+            measured[f"Dask / process pool, {depth} (ratio)"] = (pick[(depth, "dask")]["running"]
+                                                                 / pick[(depth, "process")]["running"])
     rows = []
     for k, (op, target) in BUDGETS.items():
+        if k not in measured:  # Dask not installed: nothing to compare
+            continue
         v = measured[k]
         rows.append({"budget": k, "target": target, "measured": v, "met": v <= target if op == "le" else v >= target})
     try:
@@ -427,8 +450,8 @@ def run_bench(out: Path, quick: bool = False) -> dict:
         res["scaling"] = scaling([1, 3] if quick else [1, 3, 10, 36, 100], 1 if quick else 3, tmp)
         res["plan"] = plan_panel(quick)
         res["floor"] = floor(36, 1 if quick else 5, tmp)
-        res["sweep"] = sweep_scan(*sweep_cases(40 if quick else 200, 6 if quick else 20),
-                                  chunks=(1, 16, None) if quick else (1, 4, 16, 64, None), quick=quick)
+        res["sweep"] = sweep_scan(*sweep_cases(4000 if quick else 100_000, 6 if quick else 20),
+                                  batches=(1024, 16384) if quick else BATCHES, quick=quick)
         res["budgets"] = budgets(quick, 1 if quick else 3, tmp, res["scaling"], res["plan"], res["floor"],
                                  res["sweep"])
     table = io.StringIO()
@@ -442,3 +465,42 @@ def run_bench(out: Path, quick: bool = False) -> dict:
              **_charts(res)}
     write_files(out, files)
     return res
+
+
+def sweep_agreement(count: int, seed: int = 0) -> dict:
+    """Array math against the per-case path on ``count`` random cases across the design space
+    (refused ones among them): rows that differ (beyond 1e-9 relative) and the largest difference."""
+    from . import sweep_batches as sb
+    from .sweeps import TIMING, make_params_profile, run
+
+    rng = np.random.default_rng(seed)
+    betas = list(np.round(rng.uniform(30, 60, 24), 3)) + ["golden"]
+    cases = [{"beta_deg": betas[rng.integers(len(betas))], "length_mm": float(np.round(rng.uniform(8, 95), 2)),
+              "d1_mm": float(np.round(rng.uniform(0.2, 2.6), 2)), "d2_mm": float(np.round(rng.uniform(0.2, 2.6), 2)),
+              "d3_mm": float(np.round(rng.uniform(0.15, 1.1), 2)), "t1_mm": float(rng.choice([0.4, 0.6, 0.65, 1.2])),
+              "modules": int(rng.integers(1, 40)), "seam_overlap_mm": float(np.round(rng.uniform(0.3, 5.5), 2))}
+             for _ in range(count)]
+    merged = make_params_profile("table2", {})
+    with tempfile.TemporaryDirectory() as tmp:
+        ref = run(cases, merged, Path(tmp) / "one", jobs=1, progress=False)
+        done = sb.run(sb.Cases.listed(cases), merged, Path(tmp) / "arr", jobs=1, progress=False)
+        got = sb.rows(Path(tmp) / "arr")
+    worst, differ = 0.0, 0
+    for a, b in zip(got, ref):
+        same = True
+        for k, y in b.items():
+            x = a.get(k)
+            if k in TIMING:
+                continue
+            if isinstance(x, float) and isinstance(y, float):
+                rel = abs(x - y) / max(1.0, abs(y))
+                worst = max(worst, rel)
+                same &= rel <= 1e-9
+            else:
+                same &= x == y
+        differ += not same
+    statuses: dict = {}
+    for r in ref:
+        statuses[r["status"]] = statuses.get(r["status"], 0) + 1
+    return {"cases": count, "rows_differ": differ, "max_rel_diff": worst, "one_by_one": done["slow"],
+            "statuses": statuses}

@@ -670,16 +670,17 @@ def sweep(
     """Run a design-parameter sweep: rows.jsonl, results.csv / .parquet and charts in OUT/sweep-NAME/."""
     import shutil
 
+    from . import sweep_batches as sb
     from . import sweeps as sw
     from .errors import ParamError
 
     _out_folder(Path(out))
     try:
         axes = dict(sw.parse_axis(v) for v in vary)
-        case_list = sw.cases_from_file(Path(cases)) if cases else sw.grid(axes, zip_axes)
+        case_set = sb.Cases.listed(sw.cases_from_file(Path(cases))) if cases else sb.Cases.grid(axes, zip_axes)
         if cases and vary:
             _fail_input("vary: give --vary axes or --cases FILE, not both; fix: drop one")
-        if not case_list:
+        if not case_set.count:
             _fail_input("vary: no cases; fix: give --vary KEY=... or --cases FILE")
         for key, values in axes.items():  # a number where a number goes, before any case runs
             for value in values:
@@ -698,22 +699,27 @@ def sweep(
     copied = resume and not sw.work_folder(folder).exists()
     work = sw.start(folder, resume)  # the rows go there; the folder changes only when all is done
     try:
-        rows = sw.run(case_list, merged, work, metrics_only, write_files_, n_jobs, executor, scheduler)
+        if metrics_only:  # array math, in batches written as they finish (sweep_batches.py)
+            done = sb.run(case_set, merged, work, n_jobs, executor, scheduler)
+            total, counts = done["count"], done["counts"]
+        else:
+            rows = sw.run(case_set.dicts(0, case_set.count), merged, work, metrics_only, write_files_, n_jobs,
+                          executor, scheduler)
+            total, counts = len(rows), {}
+            for r in rows:
+                counts[r["status"]] = counts.get(r["status"], 0) + 1
     except ParamError as exc:
         if copied:
             shutil.rmtree(work, ignore_errors=True)
         _fail_input(exc)
-    varied = list(axes) or sorted({k for c in case_list for k in c})
+    varied = list(axes) or list(case_set.keys)
     try:
-        written = sw.finish(rows, folder, varied, work)
+        written = sb.finish(work, folder, varied) if metrics_only else sw.finish(rows, folder, varied, work)
     except OSError as exc:
         _fail_write(folder, exc)
     for p in written:
         typer.echo(f"wrote {p}")
-    counts: dict = {}
-    for r in rows:
-        counts[r["status"]] = counts.get(r["status"], 0) + 1
-    typer.echo(f"{len(rows)} cases: " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())))
+    typer.echo(f"{total} cases: " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())))
 
 
 @app.command()

@@ -163,12 +163,28 @@ def _kinematics(p: Params) -> dict:
             "fold_margin_mm": margin}
 
 
+def _as_kind(key: str, value: Any) -> Any:
+    """An override as its parameter's kind, bounds aside (an invalid case's row keeps
+    ``length_mm=-1`` a number, so a column holds one type); None if it is not one."""
+    if value is None:
+        return None
+    from dataclasses import replace
+
+    from .params import _coerce
+
+    spec = Params.__dataclass_fields__[key].metadata["spec"]
+    try:
+        return _coerce(key, replace(spec, lo=None, hi=None), value)
+    except ParamError:
+        return None
+
+
 def run_case(job: tuple) -> dict:
     """One row. ``job`` is (index, key, overrides, profile mapping, metrics_only, write_dir or None)."""
     index, key, overrides, merged, metrics_only, write_dir = job
     t = time.perf_counter()
     row: dict[str, Any] = {k: None for k in METRICS}
-    row.update({"case": index, "key": key, **{k: overrides.get(k) for k in PARAMS}})
+    row.update({"case": index, "key": key, **{k: _as_kind(k, overrides.get(k)) for k in PARAMS}})
     try:
         p = make_params(merged, overrides)
         row.update({k: v for k, v in asdict(p).items() if k in PARAMS})
@@ -245,7 +261,8 @@ def case_key(merged: dict, overrides: dict, metrics_only: bool) -> str:
 
 def definition(cases: list[dict], merged: dict, metrics_only: bool, write: bool) -> dict:
     """What a sweep is, as stored in ``sweep.json`` (JSON-ready, canonical)."""
-    return json.loads(_canonical({"base": merged, "cases": cases, "metrics_only": bool(metrics_only),
+    listed = cases.definition() if hasattr(cases, "definition") else cases  # a grid by its axes
+    return json.loads(_canonical({"base": merged, "cases": listed, "metrics_only": bool(metrics_only),
                                   "write": bool(write)}))
 
 
@@ -262,6 +279,14 @@ def _difference(old: dict, new: dict) -> str:
                     return f"the base {table}.{k} was {a.get(k)!r}, now {b.get(k)!r}"
         return "the base profile differs"
     a, b = old.get("cases", []), new.get("cases", [])
+    if isinstance(a, dict) or isinstance(b, dict):  # grids, by their axes
+        a = a.get("axes", a) if isinstance(a, dict) else a
+        b = b.get("axes", b) if isinstance(b, dict) else b
+        if isinstance(a, dict) and isinstance(b, dict):
+            for k in sorted(set(a) | set(b)):
+                if a.get(k) != b.get(k):
+                    return f"its axis {k} was {a.get(k)}, now {b.get(k)}"
+        return "its cases were another set"
     for i, (x, y) in enumerate(zip(a, b)):
         if x != y:
             return f"case {i} was {x}, now {y}"
@@ -388,11 +413,16 @@ def run(cases: list[dict], merged: dict, folder: Path, metrics_only: bool = True
             timings.update(startup_s=t1 - t0, run_s=time.perf_counter() - t1)
         if bar:
             bar[0].stop()
-        if pool is not None:
-            (pool.close() if hasattr(pool, "gather") else pool.shutdown(cancel_futures=True))
-        if cluster is not None:
-            cluster.close()
+        close(pool, cluster)
     return [{**done[k], "case": i} for i, k in enumerate(keys) if k in done]
+
+
+def close(pool, cluster) -> None:
+    """Stop an executor from :func:`_executor` (pending work is dropped)."""
+    if pool is not None:
+        (pool.close() if hasattr(pool, "gather") else pool.shutdown(cancel_futures=True))
+    if cluster is not None:
+        cluster.close()
 
 
 #: A worker's task runs cases for about this long: scheduler and pickling costs
@@ -487,9 +517,10 @@ def parquet_bytes(rows: list[dict]) -> bytes:
     return buf.getvalue()
 
 
-def charts(rows: list[dict], varied: list[str]) -> dict[str, bytes]:
+def charts(rows: list[dict], varied: list[str], note: str = "") -> dict[str, bytes]:
     """PNG charts from the table: each metric against each varied parameter,
-    a pass/fail map over the first two axes, build time against triangles."""
+    a pass/fail map over the first two axes, build time against triangles
+    (``note``: what sample of the rows they are, for a figure's title)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -507,6 +538,13 @@ def charts(rows: list[dict], varied: list[str]) -> dict[str, bytes]:
                 groups.setdefault(tuple(r.get(k) for k in others), []).append(r)
         fig, axes = plt.subplots(2, 4, figsize=(15, 6.5), dpi=100)
         for ax, m in zip(axes.ravel(), metrics):
+            if len(groups) > 40:  # too many lines to follow: every case a dot
+                pts = [(float(r[key]), r[m]) for r in ok if r.get(key) is not None and r.get(m) is not None]
+                if pts:
+                    ax.plot(*zip(*pts), ".", ms=1.5, alpha=0.3, rasterized=True)
+                ax.set_xlabel(key)
+                ax.set_ylabel(m)
+                continue
             for g, members in sorted(groups.items(), key=lambda kv: str(kv[0])):
                 pts = sorted((float(r[key]), r[m]) for r in members if r.get(m) is not None)
                 if pts:
@@ -523,7 +561,9 @@ def charts(rows: list[dict], varied: list[str]) -> dict[str, bytes]:
             spare.legend(handles, labels, loc="center", fontsize=7, ncol=2 if len(groups) > 10 else 1,
                          title=f"one line per {', '.join(others)}", title_fontsize=8)
         elif len(groups) > 40:  # too many series for a legend: say what the lines are
-            axes.ravel()[-1].text(0, 0.5, f"one line per value of {', '.join(others)}\n({len(groups)} lines)", fontsize=9)
+            axes.ravel()[-1].text(0, 0.5, f"a dot per case: {len(groups)} values of\n{', '.join(others)}", fontsize=9)
+        if note:
+            fig.suptitle(note, fontsize=9)
         fig.tight_layout()
         out[f"metrics-vs-{key}.png"] = figure_png(fig)
     if len(varied) >= 2:
@@ -543,7 +583,8 @@ def charts(rows: list[dict], varied: list[str]) -> dict[str, bytes]:
         ax.set_xlabel(a)
         ax.set_ylabel(b)
         ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-        ax.set_title("status over the first two axes (one entry per status and reasons)", fontsize=9)
+        ax.set_title("status over the first two axes (one entry per status and reasons)"
+                     + (f"\n{note}" if note else ""), fontsize=9)
         fig.tight_layout()
         out["status-map.png"] = figure_png(fig)
     timed = [(r["triangles"], r["seconds"]) for r in rows if r.get("triangles")]
@@ -595,17 +636,27 @@ def finish(rows: list[dict], folder: Path, varied: list[str], work: Path | None 
 
 def sweep(axes: dict[str, Iterable], params: dict | None = None, profile: str = "table2", zip_axes: bool = False,
           metrics_only: bool = True, jobs: int | None = 1, executor: str = "process", folder: Path | None = None):
-    """The Python API: a sweep to a pyarrow Table (nothing written unless ``folder``)."""
+    """The Python API: a sweep to a pyarrow Table (nothing written unless ``folder``);
+    metrics-only sweeps run as array math in batches (``sweep_batches.py``)."""
     import tempfile
 
+    from . import sweep_batches as sb
+
     merged = make_params_profile(profile, params or {})
-    cases = grid({ALIASES.get(k, k): list(v) for k, v in axes.items()}, zip_axes)
+    resolved = {ALIASES.get(k, k): list(v) for k, v in axes.items()}
+
+    def go(where: Path):
+        if metrics_only:
+            sb.run(sb.Cases.grid(resolved, zip_axes), merged, where, jobs, executor, progress=False)
+            import pyarrow as pa
+
+            return pa.Table.from_pylist(sb.rows(where), schema=sb.schema())
+        return table(run(grid(resolved, zip_axes), merged, where, False, False, jobs, executor, progress=False))
+
     if folder is None:
         with tempfile.TemporaryDirectory() as tmp:
-            rows = run(cases, merged, Path(tmp), metrics_only, False, jobs, executor, progress=False)
-    else:
-        rows = run(cases, merged, Path(folder), metrics_only, False, jobs, executor, progress=False)
-    return table(rows)
+            return go(Path(tmp))
+    return go(Path(folder))
 
 
 def make_params_profile(profile: str, overrides: dict) -> dict:

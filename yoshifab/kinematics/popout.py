@@ -80,6 +80,33 @@ def one_popout(beta_deg: float, tol: float = 1e-14) -> Solution:
                     ok, abs(res), iters, "" if ok else "bracket not reduced to the tolerance")
 
 
+def _eq7_array(theta, t):
+    eta = math.pi / 2 - 2 * np.arctan(t * np.cos(theta))
+    alpha = np.arcsin(np.clip(2 * np.sin(eta), -1.0, 1.0))
+    k = 2 * np.cos(eta) + np.cos(alpha)
+    return 2 * t * t * (1 - np.sin(theta)) + k * k - 2 * t * np.cos(theta) * k - 3, eta, alpha
+
+
+def one_popout_gamma(beta_deg, tol: float = 1e-14) -> np.ndarray:
+    """The 1 pop-out tilt gamma (radians) of :func:`one_popout` over an array of
+    betas at or above the Golden Ratio bound: the same bracket and bisection,
+    vectorized (a sweep's tilt column)."""
+    from .solve import bisect_array
+
+    t = np.tan(np.radians(np.asarray(beta_deg, float)))
+    lo = np.where(t > 1, np.arccos(np.minimum(1.0, 1 / t)), 0.0)
+    hi = np.arccos(np.minimum(1.0, 1 / (np.sqrt(3) * t)))
+    f_lo = _eq7_array(lo, t)[0]
+    if np.any(f_lo < -_ON_BOUND) or np.any(hi <= lo):
+        raise ValueError(f"no 1 pop-out state below beta = {GOLDEN_BETA_DEG:.4f} deg (the Golden Ratio bound)")
+    on = f_lo <= _ON_BOUND
+    theta = lo.copy()
+    if not on.all():
+        theta[~on] = bisect_array(lambda x: _eq7_array(x, t[~on])[0], lo[~on], hi[~on], tol)[0]
+    _, eta, alpha = _eq7_array(theta, t)
+    return 2 * np.arctan(t * (1 - np.sin(theta)) / (2 * np.cos(eta) + np.cos(alpha) - t * np.cos(theta)))
+
+
 def two_popout(beta_deg: float, tol: float = 1e-14) -> Solution:
     """theta, gamma (radians) and d (units of L) of a 2 pop-out module.
 

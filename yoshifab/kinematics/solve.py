@@ -45,3 +45,36 @@ def bisect(f, lo: float, hi: float, tol: float = 1e-14, max_iter: int = 200) -> 
         if hi - lo <= tol:
             return 0.5 * (lo + hi), k, True
     return 0.5 * (lo + hi), max_iter, False
+
+
+def bisect_array(f, lo, hi, tol: float = 1e-14, max_iter: int = 200):
+    """:func:`bisect` on arrays of brackets at once, each element stepping exactly as
+    the scalar search would (its own early stop), so the roots are the scalar ones.
+
+    Returns:
+        (roots, iterations, converged) arrays.
+    """
+    import numpy as np
+
+    lo, hi = np.array(lo, float), np.array(hi, float)
+    flo = f(lo)
+    root = np.full(lo.shape, np.nan)
+    iters = np.full(lo.shape, max_iter)
+    active = np.ones(lo.shape, bool)
+    for k in range(1, max_iter + 1):
+        mid = 0.5 * (lo + hi)
+        fm = f(mid)
+        hit = active & (fm == 0)
+        root[hit], iters[hit] = mid[hit], k
+        active &= ~hit
+        same = (fm > 0) == (flo > 0)
+        step_lo = active & same
+        lo, flo = np.where(step_lo, mid, lo), np.where(step_lo, fm, flo)
+        hi = np.where(active & ~same, mid, hi)
+        done = active & (hi - lo <= tol)
+        root[done], iters[done] = 0.5 * (lo + hi)[done], k
+        active &= ~done
+        if not active.any():
+            break
+    root[active] = 0.5 * (lo + hi)[active]
+    return root, iters, ~active

@@ -1,0 +1,137 @@
+"""Metrics-only sweeps as array math (batch.py, sweep_batches.py) give the per-case rows."""
+
+import math
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from yoshifab import sweep_batches as sb
+from yoshifab.batch import strip_folds
+from yoshifab.kinematics.hinge import strip_fold
+from yoshifab.kinematics.popout import one_popout, one_popout_gamma
+from yoshifab.params import GOLDEN_BETA_DEG
+from yoshifab.sweeps import TIMING, make_params_profile, run
+
+MERGED = make_params_profile("table2", {})
+
+
+def _random_cases(seed: int, count: int) -> list[dict]:
+    """Designs across the space, refused ones and odd spellings among them."""
+    rng = np.random.default_rng(seed)
+    betas = list(np.round(rng.uniform(28, 62, 14), 3)) + ["golden", GOLDEN_BETA_DEG, "31.72"]
+    out = []
+    for _ in range(count):
+        c = {"beta_deg": betas[rng.integers(len(betas))], "length_mm": float(np.round(rng.uniform(8, 95), 2)),
+             "d1_mm": float(np.round(rng.uniform(0.2, 2.6), 2)), "d2_mm": float(np.round(rng.uniform(0.2, 2.6), 2)),
+             "d3_mm": float(np.round(rng.uniform(0.15, 1.1), 2)),
+             "t1_mm": float(rng.choice([0.3, 0.4, 0.6, 0.65, 0.8, 1.2])),
+             "modules": int(rng.integers(1, 40)), "r1_mm": float(np.round(rng.uniform(0.4, 2.2), 2)),
+             "r2_mm": float(np.round(rng.uniform(0.4, 2.2), 2)),
+             "seam_overlap_mm": float(np.round(rng.uniform(0.3, 5.5), 2))}
+        roll = rng.random()
+        if roll < 0.06:
+            c["n"] = int(rng.choice([4, 5]))
+        elif roll < 0.12:
+            c["allow_non_metastable"] = "true"
+        elif roll < 0.15:
+            c["length_mm"] = "-3"       # out of its bound
+        elif roll < 0.17:
+            c["d1_mm"] = "wide"        # not a number
+        elif roll < 0.20:
+            c["hinge_safety_factor"] = float(rng.choice([1.0, 20.0]))
+        out.append(c)
+    return out
+
+
+def _same(a: dict, b: dict) -> list[str]:
+    bad = []
+    for k, y in b.items():
+        if k in TIMING:
+            continue
+        x = a.get(k)
+        if isinstance(y, float) and isinstance(x, float):
+            ok = abs(x - y) <= 1e-9 * max(1.0, abs(y))
+        else:
+            ok = x == y
+        if not ok:
+            bad.append(f"case {b['case']} {k}: arrays {x!r}, per case {y!r}")
+    return bad
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_rows_equal_the_per_case_path(tmp_path, seed):
+    cases = _random_cases(seed, 150)
+    ref = run(cases, MERGED, tmp_path / "one", jobs=1, progress=False)
+    done = sb.run(sb.Cases.listed(cases), MERGED, tmp_path / "arr", jobs=1, progress=False, batch=64)
+    got = sb.rows(tmp_path / "arr")
+    assert [r["case"] for r in got] == list(range(len(cases)))
+    bad = [m for a, b in zip(got, ref) for m in _same(a, b)]
+    assert not bad, bad[:10]
+    statuses = {r["status"] for r in ref}
+    assert {"pass", "warn", "fail", "invalid"} <= statuses  # the suite reaches every verdict
+    assert done["slow"] < len(cases) / 4  # most run as arrays
+
+
+def test_a_grid_runs_as_arrays_and_its_keys_are_the_case_keys(tmp_path):
+    from yoshifab.sweeps import case_key
+
+    axes = {"beta_deg": ["31.8", "36", "golden"], "length_mm": [40, 50.0], "t1_mm": [0.6, 0.65]}
+    cases = sb.Cases.grid(axes)
+    done = sb.run(cases, MERGED, tmp_path, jobs=1, progress=False)
+    got = sb.rows(tmp_path)
+    assert done["slow"] == 0 and len(got) == 12
+    assert [r["key"] for r in got] == [case_key(MERGED, c, True) for c in cases.dicts(0, 12)]
+    ref = run(cases.dicts(0, 12), MERGED, tmp_path / "ref", jobs=1, progress=False)
+    assert not [m for a, b in zip(got, ref) for m in _same(a, b)]
+
+
+def test_a_killed_batched_sweep_resumes_by_batch(tmp_path):
+    cases = sb.Cases.grid({"beta_deg": list(np.round(np.linspace(32, 44, 9), 3)), "length_mm": [30, 45, 60, 75]})
+    folder = tmp_path / "sw"
+    first = sb.run(cases, MERGED, folder, jobs=1, progress=False, batch=8, stop_after=2)
+    assert first["count"] == 16
+    kept = {f.name: f.read_bytes() for f in sb.batch_files(folder)}
+    broken = sb.batch_file(folder, 16, 24)
+    broken.write_bytes(b"PAR1 torn")  # a batch cut short by the kill
+    done = sb.run(cases, MERGED, folder, jobs=2, progress=False, batch=8)
+    assert done["count"] == 36 and done["batches"] == 5
+    assert all(sb.batch_file(folder, 0, 8).parent.joinpath(n).read_bytes() == b for n, b in kept.items())
+    rows = sb.rows(folder)
+    assert [r["case"] for r in rows] == list(range(36))
+    stamps = {f.name: f.stat().st_mtime_ns for f in sb.batch_files(folder)}
+    again = sb.run(cases, MERGED, folder, jobs=1, progress=False, batch=8)  # nothing left to do
+    assert again["count"] == 36 and {f.name: f.stat().st_mtime_ns for f in sb.batch_files(folder)} == stamps
+
+
+def test_the_table_streams_from_the_batches(tmp_path):
+    cases = sb.Cases.grid({"beta_deg": [32, 36, 40, 44], "d1_mm": [0.5, 1.0, 1.5]})
+    work = tmp_path / ".w"
+    sb.run(cases, MERGED, work, jobs=1, progress=False, batch=5)
+    paths = {p.name: p for p in sb.finish(work, tmp_path / "out", ["beta_deg", "d1_mm"])}
+    t = pq.read_table(paths["results.parquet"])
+    assert t.column("case").to_pylist() == list(range(12))
+    lines = paths["results.csv"].read_text().splitlines()
+    assert lines[0].startswith("case,key,status,reasons") and len(lines) == 13
+    assert t.column("d1_mm").to_pylist() == [0.5, 1.0, 1.5] * 4
+    assert not work.exists() and (tmp_path / "out" / "batches").is_dir()
+
+
+def test_vectorized_strip_folds_equal_the_scalar_model():
+    rng = np.random.default_rng(7)
+    for _ in range(60):
+        d, d3, t1, t2, t3 = rng.uniform(0.3, 2.5), rng.uniform(0.2, 1.0), rng.uniform(0.2, 1.2), \
+            rng.uniform(0.1, 0.4), rng.uniform(0.2, 0.8)
+        rho = float(rng.choice([0.0, rng.uniform(1, 179)]))
+        want = strip_fold(d, d3, t1, t2, t3, rho)
+        clear, squash = strip_folds(d, d3, t1, t2, t3, rho)
+        assert float(clear) == pytest.approx(want.nylon_clearance_mm, abs=1e-12)
+        assert float(squash) == pytest.approx(want.wall_squash_mm, abs=1e-12)
+
+
+def test_vectorized_tilt_equals_the_scalar_bisection():
+    betas = np.r_[GOLDEN_BETA_DEG, np.linspace(31.8, 59.9, 40)]
+    got = one_popout_gamma(betas)
+    want = [one_popout(float(b))["gamma"] for b in betas]
+    assert np.max(np.abs(got - want)) < 1e-12
+    assert math.degrees(got[0]) == pytest.approx(41.81, abs=0.01)  # the paper's tilt at the bound

@@ -1,0 +1,475 @@
+"""Metrics-only cases as array math: a whole batch of designs at once.
+
+What ``sweeps.run_case`` computes for one metrics-only case, in numpy over
+arrays of designs (one element per case): the layout's closed forms
+(``pattern.py``), the design bounds (``params.validate``, ``bounds.py``), the
+plan areas, volumes and masses (``metrics.py``, here without shapely: each
+facet's mitred wall ring in closed form), every check's severity, the folded
+state, the 1 pop-out tilt (a vectorized bisection) and the strip-hinge fold
+model (``kinematics/hinge.py``, on arrays of panel rectangles; the rigid
+module's fold angles are solved once per distinct beta).
+
+The row of a case is the per-case path's row. Where this module cannot be
+sure of that, the case is *slow*: it is run through ``run_case`` instead.
+A case is slow when
+
+* a bound or a check's threshold is within ``SURE`` (relative) of deciding
+  the other way (numpy's trigonometry may differ from libm's in the last
+  bits, so a comparison that close is left to the code of record);
+* it is refused (invalid: the per-case path words the message);
+* the closed forms do not cover it: a wall's mitre tip at a facet apex
+  reaching past its horizontal channel (``d3 (1/cos beta - 1) > d2``), or a
+  seam clearance that swallows the seam facet.
+
+``tests/test_batch.py`` holds the two paths together on random cases.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from . import tol
+from .params import GOLDEN_BETA_DEG, Params
+
+#: A threshold comparison this close (relative) is left to the per-case path.
+SURE = 1e-9
+
+#: Check names, in the order of their bits in a case's warn / fail codes.
+CHECKS = ("thickness.layers", "thickness.features", "printability.bed", "design.metastable", "printability.fold",
+          "printability.fold_popout", "printability.wall_squash", "printability.hinge_strain")
+_BIT = {name: 1 << i for i, name in enumerate(CHECKS)}
+
+#: The design fields a batch may vary (the rest come from the base design).
+FIELDS = tuple(f for f in Params.__dataclass_fields__ if f not in ("printer", "tpu", "nylon"))
+
+
+@dataclass(frozen=True)
+class Batch:
+    """What a batch evaluates to.
+
+    Attributes:
+        columns: row column -> array, one element per case (``FIELDS`` and the
+            metrics; ``tilt_deg`` and ``fold_margin_mm`` NaN where the
+            per-case row has None).
+        status, reasons: per case (strings).
+        slow: cases to run through the per-case path instead.
+        refused: of those, the ones surely refused (a design bound broken, by a clear margin).
+    """
+
+    columns: dict
+    status: np.ndarray
+    reasons: np.ndarray
+    slow: np.ndarray
+    refused: np.ndarray
+
+
+class _Margins:
+    """Collects, case by case, whether every threshold was decided surely."""
+
+    def __init__(self, n: int):
+        self.unsure = np.zeros(n, bool)
+
+    def holds(self, a, b, scale=None, where=None) -> np.ndarray:
+        """``a > b`` (or >=: the two agree wherever the answer is sure), noting the cases too close
+        to call. Arrays run over cases along their first axis (and anything after it)."""
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        s = np.maximum(np.abs(a), np.abs(b)) if scale is None else np.asarray(scale, float)
+        close = np.abs(a - b) <= SURE * np.maximum(s, 1e-300)
+        if where is not None:
+            close = close & where
+        close = np.broadcast_to(close, np.broadcast_shapes(close.shape, (len(self.unsure),)) if close.ndim <= 1
+                                else close.shape)
+        self.unsure |= close.reshape(len(self.unsure), -1).any(1) if close.ndim > 1 else close
+        return a > b
+
+
+def evaluate(base: Params, cols: dict[str, np.ndarray]) -> Batch:
+    """Evaluate a batch: ``cols`` holds the varied design fields (coerced, one
+    element per case); every other field is the base design's."""
+    n_cases = len(next(iter(cols.values()))) if cols else 1
+    d = {f: np.asarray(cols[f]) if f in cols else np.full(n_cases, getattr(base, f)) for f in FIELDS}
+    mg = _Margins(n_cases)
+    refused = _refused(base, d)
+    lay = _layout(d)
+    refused |= _refused_by_layout(d, lay, mg)
+    area = _areas(d, lay, mg)
+    warn, fail = _checks(base, d, lay, area, mg)
+    fold = _fold(base, d, mg)
+    warn |= fold["warn"]
+    fail |= fold["fail"]
+    kin = _kinematics(d)
+    vol_tpu = area["base"] * d["t3_mm"] + area["walls"] * d["t1_mm"] + area["top"] * d["t2_mm"]
+    vol_nylon = area["nylon"] * d["t1_mm"] + area["overhang"] * d["seam_step_mm"]
+    bed_x, bed_y = base.printer.bed_x_mm, base.printer.bed_y_mm
+    sx, sy = area["sheet_x"], area["sheet_y"]
+    # The row's fits_bed is the bed itself (no margin), as the per-case row has it.
+    mg.holds(bed_x, sx), mg.holds(bed_y, sy), mg.holds(bed_y, sx), mg.holds(bed_x, sy)
+    columns = {**d, "w_mm": lay["w"], **kin, "tilt_deg": fold["tilt"], "fold_margin_mm": fold["margin"],
+               "mass_tpu_g": vol_tpu * base.tpu.density_g_cm3 / 1000,
+               "mass_nylon_g": vol_nylon * base.nylon.density_g_cm3 / 1000,
+               "sheet_x_mm": sx, "sheet_y_mm": sy,
+               "fits_bed": ((sx <= bed_x) & (sy <= bed_y)) | ((sx <= bed_y) & (sy <= bed_x))}
+    status, reasons = _words(warn, fail)
+    slow = refused | mg.unsure | area["uncovered"]
+    return Batch(columns, status, reasons, slow, refused & ~mg.unsure)
+
+
+# ----- bounds -----
+
+def _refused(base: Params, d: dict) -> np.ndarray:
+    """``params.validate`` over the batch (the same float operations: exact)."""
+    bad = d["beta_deg"] <= 90.0 / d["n"]
+    bad |= (d["n"] == 3) & (d["beta_deg"] < GOLDEN_BETA_DEG) & ~d["allow_non_metastable"].astype(bool)
+    for name in ("d1_mm", "d2_mm", "d3_mm", "r1_mm", "r2_mm"):
+        bad |= d[name] < 10 * tol.WELD_TOL_MM
+    bad |= (d["joint_step_mm"] >= d["t3_mm"]) | (d["seam_step_mm"] >= d["t3_mm"])
+    bad |= (d["segments"] > d["modules"]) | (d["modules_per_segment"] > d["modules"])
+    bad |= (d["segments"] != 0) & (d["modules_per_segment"] != 0)
+    return bad
+
+
+def _layout(d: dict) -> dict:
+    """``pattern.layout``'s numbers, per case."""
+    beta = np.radians(d["beta_deg"])
+    L, n = d["length_mm"], d["n"]
+    w = L / 2 * np.tan(beta)
+    g1 = d["d1_mm"] + 2 * d["d3_mm"]
+    g2 = d["d2_mm"] + 2 * d["d3_mm"]
+    pitch = w + g2
+    period = L + 2 * g1 / np.sin(beta)
+    svx = d["seam_overlap_mm"] - d["seam_clearance_mm"]
+    s = g1 / (2 * np.sin(beta)) - d["d3_mm"] / np.tan(beta)
+    return {"beta": beta, "w": w, "g1": g1, "g2": g2, "pitch": pitch, "period": period, "C": n * period,
+            "svx": svx, "s": s, "tan": np.tan(beta), "sin": np.sin(beta), "cos": np.cos(beta)}
+
+
+def _refused_by_layout(d: dict, lay: dict, mg: _Margins) -> np.ndarray:
+    """``bounds.check_design`` over the batch."""
+    w, g1, s = lay["w"], lay["g1"], lay["s"]
+    ok = mg.holds(w, g1) & mg.holds(w, lay["g2"])
+    ok &= lay["svx"] > 0
+    ok &= mg.holds(np.minimum(d["length_mm"] / 2, g1 / lay["sin"]), lay["svx"])
+    ok &= mg.holds(s, 0.0, scale=g1) & mg.holds(2 * s, d["r1_mm"]) & mg.holds(2 * s, d["r2_mm"])
+    mid, edge = _hole_clearance(d, lay)
+    ok &= ~mg.holds(d["r1_mm"] / 2, mid) & ~mg.holds(d["r2_mm"] / 2, edge)
+    return ~ok
+
+
+def _row0(d: dict, lay: dict) -> np.ndarray:
+    """The facet triangles of a module's row 0, (cases, 2n, 3, 2): as ``pattern.layout`` places them."""
+    n = int(d["n"].max())
+    if np.any(d["n"] != n):
+        raise ValueError("a batch holds one n")  # the driver groups cases by n
+    L, w, period, svx = d["length_mm"][:, None], lay["w"][:, None], lay["period"][:, None], lay["svx"][:, None]
+    k = np.arange(n)[None, :]
+    xa0 = svx + period / 2 - L / 2
+    x_a = xa0 + k * period                    # type A, base on top in row 0
+    x_b = xa0 + period / 2 + (k - 1) * period  # type B, base at the bottom
+    yb = lay["g2"][:, None] / 2 + 0 * k
+    yt = yb + w
+
+    def tri(x0, ya, yb_, ym):  # corners (x0, ya), (x0 + L, ya), apex (x0 + L/2, ym)
+        return np.stack([np.stack([x0, ya], -1), np.stack([x0 + L, yb_], -1), np.stack([x0 + L / 2, ym], -1)], 2)
+
+    return np.concatenate([tri(x_a, yt, yt, yb), tri(x_b, yb, yb, yt)], 1)
+
+
+def _point_triangle(p: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Distances of points (cases, P, 2) to triangles (cases, T, 3, 2), (cases, P, T): 0 inside."""
+    a = t[:, None, :, :, :]                       # (N, 1, T, 3, 2)
+    b = np.roll(t, -1, axis=2)[:, None]
+    q = p[:, :, None, None, :]                    # (N, P, 1, 1, 2)
+    ab = b - a
+    u = np.clip(((q - a) * ab).sum(-1) / (ab * ab).sum(-1), 0.0, 1.0)
+    near = a + u[..., None] * ab
+    dist = np.sqrt(((q - near) ** 2).sum(-1)).min(-1)
+    cross = ab[..., 0] * (q[..., 1] - a[..., 1]) - ab[..., 1] * (q[..., 0] - a[..., 0])
+    inside = np.all(cross >= 0, -1) | np.all(cross <= 0, -1)
+    return np.where(inside, 0.0, dist)
+
+
+def _hole_clearance(d: dict, lay: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The nearest facet to a mid-line hole and to an interface hole centre.
+
+    ``bounds.check_design`` measures every hole of the module against all its
+    facets. Row 1 is row 0 mirrored about the mid-line, and an edge (or
+    interface) hole sees row 0 as an interface hole sees either row; the
+    sites repeat with the column period, and the two holes of a site are
+    mirror images but at site 0, whose left hole has no facet beyond it. So
+    the right hole of site 0, against row 0, is the whole measure.
+    """
+    tris = _row0(d, lay)
+    svx, period, s, pitch = lay["svx"], lay["period"], lay["s"], lay["pitch"]
+    out = []
+    for x, y in ((svx + s, pitch), (svx + period / 2 + s, 0 * pitch)):
+        pts = np.stack([x, y], -1)[:, None, :]
+        out.append(_point_triangle(pts, tris).min((1, 2)))
+    return out[0], out[1]
+
+
+# ----- areas -----
+
+def _areas(d: dict, lay: dict, mg: _Margins) -> dict:
+    """``metrics.plan_metrics`` in closed form.
+
+    Every facet is the isosceles triangle of base L and base angles beta. Its
+    mitred offset by ``t`` is the triangle scaled about its incentre (inradius
+    ``r = L/2 tan(beta/2)``) by ``1 + t/r``; the wall ring is that less the
+    facet, ``A ((1 + d3/r)^2 - 1)``. ``facet_walls`` cuts each ring back:
+
+    * at the apex, the mitre tip reaches ``h = d3 (1/cos beta - 1)`` into the
+      horizontal channel's band: ``h^2 cot beta`` goes, less what passes the
+      band (``(h - d2)^2 cot beta``) at the module's mid-line; a tip that
+      reaches the facing facet (``h > d2 + d3``) is left to the per-case path;
+    * at the strip's ends x = 0 and x = C, the mitre at a base corner ``e``
+      short of the end reaches ``a = d3 cot(beta/2)`` past the corner: a
+      wedge ``(a - e)^2 tan(beta) / 2`` goes when ``a > e``;
+    * the seam facets' rings, split at x = 0 and copied to x = C, add up to
+      whole rings.
+    """
+    m, n, L = d["modules"], d["n"], d["length_mm"]
+    d2, d3, sc, so = d["d2_mm"], d["d3_mm"], d["seam_clearance_mm"], d["seam_overlap_mm"]
+    tan, cos, beta, svx, g1, sin = lay["tan"], lay["cos"], lay["beta"], lay["svx"], lay["g1"], lay["sin"]
+    facet = L * lay["w"] / 2
+    r = L / 2 * np.tan(beta / 2)
+    ring = facet * ((1 + d3 / r) ** 2 - 1)
+    h = d3 * (1 / cos - 1)
+    tip = h * h / tan                                  # at the sheet's edges: all of it
+    beyond = np.maximum(h - d2, 0.0)                   # at the mid-line: what passes its band stays
+    tip_mid = (h * h - beyond * beyond) / tan
+    a = d3 / np.tan(beta / 2)
+
+    def wedge(e):
+        return np.maximum(a - e, 0.0) ** 2 * tan / 2
+
+    half_gap = g1 / sin  # the inclined groove's width along a horizontal
+    ends = (wedge(svx + half_gap)                      # A(0)'s left corner, near x = 0
+            + wedge(L / 2 + 2 * half_gap + svx)        # B(1)'s left corner
+            + wedge(half_gap - svx)                    # A(n-1)'s right corner, near x = C
+            + wedge(L / 2 + 2 * half_gap - svx))       # B(n-1)'s right corner
+    walls = 4 * n * ring - 2 * n * (tip + tip_mid) - 2 * ends  # two rows: 2n apexes at the mid-line, 2n at the edges
+    for e in (svx + half_gap, L / 2 + 2 * half_gap + svx, half_gap - svx, L / 2 + 2 * half_gap - svx):
+        mg.holds(a, e, scale=L)
+    uncovered = h > d2 + d3                            # a tip past its band into the facing facet
+    mg.holds(d2 + d3, h, scale=d3)
+    mg.holds(h, d2, scale=d3)
+    # The seam: the two seam facets have their apex at x = svx, their left
+    # base corner L/2 - svx left of x = 0.
+    left = (L / 2 - svx) ** 2 * tan / 2
+    k = 1 - sc / r                                     # the inset by the seam clearance, scaled
+    uncovered |= k <= 0
+    mg.holds(r, sc, scale=r)
+    over = 2 * np.maximum(k * L / 2 - svx, 0.0) ** 2 * tan / 2
+    mg.holds(k * L / 2, svx, scale=L)
+    nylon = (4 * n - 2) * facet + 2 * (facet - left) + over
+    chord = tan * (L / 2 - svx)
+    gap = lay["g2"] + 2 * tan * svx - 2 * d3 / cos
+    mg.holds(gap, 0.0, scale=lay["g2"])
+    fingers = so * (2 * chord + np.maximum(gap, 0.0))
+    holes = math.pi / 2 * n * m * (d["r1_mm"] ** 2 + d["r2_mm"] ** 2)
+    C, H1 = lay["C"], 2 * lay["pitch"]
+    base = m * (C * H1 + fingers) - holes
+    cover = 4 * n * m * facet
+    return {"base": base, "walls": m * walls, "nylon": m * nylon, "overhang": m * over, "cover": cover,
+            "top": m * walls + cover, "sheet_x": C + so - (svx - L / 2), "sheet_y": 2 * m * lay["pitch"],
+            "uncovered": uncovered}
+
+
+# ----- checks -----
+
+def _checks(base: Params, d: dict, lay: dict, area: dict, mg: _Margins) -> tuple[np.ndarray, np.ndarray]:
+    """The warn and fail bits of ``metrics.metrics_findings`` but the fold model's."""
+    n_cases = len(d["n"])
+    warn, fail = np.zeros(n_cases, np.int64), np.zeros(n_cases, np.int64)
+    h = base.printer.layer_mm
+    for name in ("t1_mm", "t2_mm", "t3_mm", "seam_step_mm"):
+        k = d[name] / h
+        ok = (np.round(k) >= 1) & (np.abs(k - np.round(k)) * h <= tol.LAYER_EPS_MM)  # the same IEEE operations
+        fail |= np.where(ok, 0, _BIT["thickness.layers"])
+    nozzle = base.printer.nozzle_mm
+    two_s = 2 * lay["s"]
+    for width in (d["d3_mm"], d["d1_mm"], d["d2_mm"]):  # inputs: compared exactly
+        warn |= np.where(width >= nozzle, 0, _BIT["thickness.features"])
+    for width in (two_s - d["r1_mm"], two_s - d["r2_mm"]):
+        warn |= np.where(~mg.holds(nozzle, width, scale=nozzle), 0, _BIT["thickness.features"])
+    pr = base.printer
+    ux, uy = pr.bed_x_mm - 2 * pr.bed_margin_mm, pr.bed_y_mm - 2 * pr.bed_margin_mm
+    sx, sy = area["sheet_x"], area["sheet_y"]
+    fits = ((~mg.holds(sx, ux) & ~mg.holds(sy, uy)) | (~mg.holds(sx, uy) & ~mg.holds(sy, ux)))
+    warn |= np.where(fits, 0, _BIT["printability.bed"])
+    below = (d["n"] == 3) & (d["beta_deg"] < GOLDEN_BETA_DEG)
+    warn |= np.where(below, _BIT["design.metastable"], 0)
+    return warn, fail
+
+
+def _words(warn: np.ndarray, fail: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Status and reasons from the bit codes (a string per distinct code, not per case)."""
+    code = warn | fail
+    key = code * 2 + (fail != 0)
+    uniq, inv = np.unique(key, return_inverse=True)
+    status, reasons = [], []
+    for k in uniq.tolist():
+        bits, failed = k >> 1, k & 1
+        status.append("fail" if failed else "warn" if bits else "pass")
+        reasons.append(";".join(sorted(name for name in CHECKS if bits & _BIT[name])))
+    inv = inv.reshape(-1)
+    return np.array(status, object)[inv], np.array(reasons, object)[inv]
+
+
+# ----- kinematics -----
+
+def _kinematics(d: dict) -> dict:
+    """``sweeps._kinematics``'s closed forms: the folded state and the stroke."""
+    beta = np.radians(d["beta_deg"])
+    tan = np.tan(beta)
+    c = np.tan(math.pi / (2 * d["n"])) / tan
+    h_over_L = tan * np.sin(np.arccos(np.minimum(1.0, c)))
+    L = d["length_mm"]
+    return {"folded_height_per_module_mm": h_over_L * L, "folded_length_mm": d["modules"] * h_over_L * L,
+            "stroke_3_modules_mm": 3 * L * (tan - h_over_L)}
+
+
+def _modelled(d: dict) -> np.ndarray:
+    return (d["n"] == 3) & (d["beta_deg"] >= GOLDEN_BETA_DEG)
+
+
+def _fold(base: Params, d: dict, mg: _Margins) -> dict:
+    """The strip model's figures and findings (``pipeline._fold_findings``) over the batch."""
+    from .kinematics.hinge import ORIENTATIONS, WORSE_TOL_MM, printed_report
+    from .kinematics.popout import one_popout_gamma
+    from .kinematics.table1 import STATES
+
+    n_cases = len(d["n"])
+    warn, fail = np.zeros(n_cases, np.int64), np.zeros(n_cases, np.int64)
+    tilt, margin = np.full(n_cases, np.nan), np.full(n_cases, np.nan)
+    on = _modelled(d)
+    if not on.any():
+        return {"warn": warn, "fail": fail, "tilt": tilt, "margin": margin}
+    idx = np.flatnonzero(on)
+    beta = d["beta_deg"][idx]
+    betas, which = np.unique(beta, return_inverse=True)
+    which = which.reshape(-1)
+    tilt[idx] = np.degrees(one_popout_gamma(betas))[which]
+    worst = np.stack([_worst_deg(float(b)) for b in betas])[which]  # (cases, orientation, state, kind)
+    dd = np.stack([d["d2_mm"][idx], d["d1_mm"][idx]], -1)           # kind 0 horizontal, 1 inclined
+    d3, t1, t2, t3 = (d[k][idx][:, None, None, None] for k in ("d3_mm", "t1_mm", "t2_mm", "t3_mm"))
+    clear, squash = np.empty(worst.shape), np.empty(worst.shape)
+    for kind in (0, 1):  # each distinct fold once: a grid repeats them across the other axes
+        key = np.stack([beta, dd[:, kind], *(d[k][idx] for k in ("d3_mm", "t1_mm", "t2_mm", "t3_mm"))], -1)
+        uniq, back = np.unique(key, axis=0, return_inverse=True)
+        back = back.reshape(-1)
+        first = np.zeros(len(uniq), np.int64)
+        first[back] = np.arange(len(back))
+        u_worst = worst[first][:, :, :, kind]                            # (distinct, orientation, state)
+        c, q = strip_folds(uniq[:, 1, None, None], uniq[:, 2, None, None], uniq[:, 3, None, None],
+                           uniq[:, 4, None, None], uniq[:, 5, None, None], u_worst)
+        clear[..., kind], squash[..., kind] = c[back], q[back]
+    zero = STATES.index("000")
+    folded = clear[:, :, zero, :].min(-1)                           # (cases, orientation)
+    margin[idx] = folded.max(-1)
+    mg_sub = _Margins(len(idx))
+    outside = mg_sub.holds(folded[:, 0], folded[:, 1]) | (folded[:, 0] == folded[:, 1])
+    side = np.where(outside, 0, 1)
+    best = folded[np.arange(len(idx)), side]
+    clears = ~mg_sub.holds(0.0, best, scale=np.maximum(dd.max(-1), 1.0)) | (best == 0)
+    f = np.where(clears, 0, _BIT["printability.fold"])
+    # The pop-out states against the printed sample's, on the side out.
+    ref = printed_report().folds[ORIENTATIONS[0]]
+    ref_arr = np.array([[ref[s][k].nylon_clearance_mm for k in ("horizontal", "inclined")] for s in STATES])
+    mine = clear[np.arange(len(idx)), side]                          # (cases, state, kind)
+    limit = np.minimum(ref_arr, 0.0)[None] - WORSE_TOL_MM
+    popout = np.ones(mine.shape, bool)
+    popout[:, zero, :] = False
+    worse = ~mg_sub.holds(mine, limit, scale=1.0, where=popout) & (mine != limit) & popout
+    w = np.where(worse.any((1, 2)), _BIT["printability.fold_popout"], 0)
+    sq = squash[np.arange(len(idx)), side].max((1, 2)) / (2 * d3[:, 0, 0, 0])
+    w |= np.where(mg_sub.holds(sq, 1.0), _BIT["printability.wall_squash"], 0)
+    strain = (t3[:, 0] / 2) * np.radians(worst.max(1)) / dd[:, None, :]  # (cases, state, kind)
+    lim = base.tpu.elongation_at_break / d["hinge_safety_factor"][idx]
+    w |= np.where(mg_sub.holds(strain.max((1, 2)), lim), _BIT["printability.hinge_strain"], 0)
+    w = np.where(f != 0, 0, w)  # the per-case path says nothing more of a sheet that does not fold
+    mg.unsure[idx] |= mg_sub.unsure
+    warn[idx], fail[idx] = w, f
+    return {"warn": warn, "fail": fail, "tilt": tilt, "margin": margin}
+
+
+@lru_cache(maxsize=65536)
+def _worst_deg(beta_deg: float) -> np.ndarray:
+    """The largest closing fold (degrees) per orientation, state and kind (horizontal, inclined):
+    ``clearance``'s, which depend on beta alone (a rigid-module solve, ~12 ms; once per beta)."""
+    from .kinematics.clearance import clearance
+    from .kinematics.table1 import STATES
+
+    both = clearance(beta_deg, 1.0, 1.0, 1.0)
+    out = np.array([[[c.worst_deg[s][k] for k in ("horizontal", "inclined")] for s in STATES] for c in both])
+    out.setflags(write=False)
+    return out
+
+
+def strip_folds(d, d3, t1, t2, t3, fold_deg, length: float = 15.0) -> tuple[np.ndarray, np.ndarray]:
+    """``hinge.strip_fold``'s nylon clearance and wall squash (mm) over arrays (broadcast together)."""
+    d, d3, t1, t2, t3, rho = np.broadcast_arrays(*(np.asarray(x, float) for x in (d, d3, t1, t2, t3,
+                                                                                  np.radians(fold_deg))))
+    zn = t3 / 2
+    flat = np.abs(rho) < 1e-12
+    r = d / np.where(flat, 1.0, rho)
+    ex = np.where(flat, d / 2, -d / 2 + r * np.sin(rho))
+    ey = np.where(flat, zn, zn + r - r * np.cos(rho))
+    tx, ty = np.where(flat, 1.0, np.cos(rho)), np.where(flat, 0.0, np.sin(rho))
+    left = (np.stack([-d / 2, zn], -1), np.stack([-np.ones_like(d), 0 * d], -1), np.stack([0 * d, np.ones_like(d)], -1))
+    right = (np.stack([ex, ey], -1), np.stack([tx, ty], -1), np.stack([-ty, tx], -1))
+
+    def rect(frame, s0, s1, w0, w1):
+        o, u, v = frame
+        s = np.stack([s0, s1, s1, s0], -1)[..., None]
+        w = np.stack([w0, w0, w1, w1], -1)[..., None]
+        return o[..., None, :] + s * u[..., None, :] + (w - zn[..., None, None]) * v[..., None, :]
+
+    ny = (d3, d3 + length, t3, t3 + t1)
+    wa = (0 * d3, d3, t3, t3 + t1 + t2)
+    ln, lw, rn, rw = rect(left, *ny), rect(left, *wa), rect(right, *ny), rect(right, *wa)
+    top = t3 + t1
+    depth = np.maximum(_past(rn, left, d3, d3 + length, top, zn), _past(ln, right, d3, d3 + length, top, zn))
+    clear = np.where((depth > 0) | (_sat(ln, rn) > 0), -depth, _gap(ln, rn))
+    return clear, np.maximum(_sat(lw, rw), 0.0)
+
+
+def _sat(pa: np.ndarray, pb: np.ndarray) -> np.ndarray:
+    """``hinge._sat_overlap`` over arrays of quadrilaterals (..., 4, 2)."""
+    best = None
+    for poly in (pa, pb):
+        e = np.roll(poly, -1, axis=-2) - poly
+        ax = np.stack([-e[..., 1], e[..., 0]], -1) / np.linalg.norm(e, axis=-1, keepdims=True)  # (..., 4, 2)
+        sa = (pa[..., :, None, :] * ax[..., None, :, :]).sum(-1)  # (..., corner, axis)
+        sb = (pb[..., :, None, :] * ax[..., None, :, :]).sum(-1)
+        o = (np.minimum(sa.max(-2), sb.max(-2)) - np.maximum(sa.min(-2), sb.min(-2))).min(-1)
+        best = o if best is None else np.minimum(best, o)
+    return best
+
+
+def _gap(pa: np.ndarray, pb: np.ndarray) -> np.ndarray:
+    """``hinge._distance``: nearest corner to edge, both ways."""
+    best = None
+    for p, q in ((pa, pb), (pb, pa)):
+        a, b = q, np.roll(q, -1, axis=-2)
+        ab = b - a
+        t = ((p[..., :, None, :] - a[..., None, :, :]) * ab[..., None, :, :]).sum(-1) / (ab * ab).sum(-1)[..., None, :]
+        t = np.clip(t, 0.0, 1.0)
+        near = a[..., None, :, :] + t[..., None] * ab[..., None, :, :]
+        o = np.sqrt(((p[..., :, None, :] - near) ** 2).sum(-1)).min((-1, -2))
+        best = o if best is None else np.minimum(best, o)
+    return best
+
+
+def _past(p: np.ndarray, frame, s0, s1, top, zn) -> np.ndarray:
+    """``hinge._overlap``: how far corners of ``p`` reach past the face ``w = top`` of the panel in ``frame``."""
+    o, u, v = frame
+    c = p - o[..., None, :]
+    s = (c * u[..., None, :]).sum(-1)
+    w = (c * v[..., None, :]).sum(-1) + zn[..., None]
+    within = (s >= s0[..., None] - 1e-12) & (s <= s1[..., None] + 1e-12)
+    return np.where(within, top[..., None] - w, 0.0).max(-1).clip(min=0.0)
