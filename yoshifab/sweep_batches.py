@@ -45,6 +45,7 @@ class Cases:
             fastest, as ``itertools.product``), or None.
         index: for a list of cases: key -> (count,) indices into ``values``.
         zipped: a grid whose axes are paired in order.
+        start: a grid's first case (a worker's share of it is a range of cases).
     """
 
     keys: tuple
@@ -53,6 +54,7 @@ class Cases:
     shape: tuple | None = None
     index: dict | None = None
     zipped: bool = False
+    start: int = 0
 
     @classmethod
     def grid(cls, axes: dict[str, list], zip_axes: bool = False) -> "Cases":
@@ -88,7 +90,7 @@ class Cases:
         """Per key, the value index of cases ``start .. stop - 1`` (-1: not overridden)."""
         if self.index is not None:
             return {k: self.index[k][start:stop] for k in self.keys}
-        i = np.arange(start, stop)
+        i = np.arange(self.start + start, self.start + stop)
         if self.zipped:
             return {k: i for k in self.keys}
         return dict(zip(self.keys, np.unravel_index(i, self.shape))) if self.keys else {}
@@ -105,7 +107,9 @@ class Cases:
         return self.dicts(0, self.count)
 
     def slice(self, start: int, stop: int) -> "Cases":
-        """Cases ``start .. stop - 1`` as a list (a worker's share: small to send)."""
+        """Cases ``start .. stop - 1`` (a worker's share: a grid's range, or a list's part)."""
+        if self.shape is not None:
+            return Cases(self.keys, self.values, stop - start, self.shape, None, self.zipped, self.start + start)
         idx = self.indices(start, stop)
         return Cases(self.keys, self.values, stop - start, None, {k: np.asarray(v) for k, v in idx.items()})
 
@@ -365,13 +369,14 @@ def batch_file(folder: Path, start: int, stop: int) -> Path:
 
 def run_batch(task: tuple) -> dict:
     """A worker's task: one batch, evaluated and written. ``task`` is
-    (merged, cases slice, keys, first case, folder)."""
+    (merged, its cases, first case, folder): a few kB to send, whatever the batch."""
     import pyarrow.parquet as pq
 
     from .export.write import write_atomic
 
-    merged, cases, keys, first, folder = task
+    merged, cases, first, folder = task
     t = time.perf_counter()
+    keys = _Keys(merged, cases, True).of(cases, 0, cases.count, (merged, True))
     table, slow = evaluate_rows(merged, cases, keys, first)
     import io
 
@@ -429,12 +434,11 @@ def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, execu
     ranges = [(s, min(s + batch, cases.count)) for s in range(0, cases.count, batch)]
     results, tasks = [], []
     for s, e in ranges:
-        keys = keyer.of(cases, s, e, (merged, True))
-        done = _finished(folder, s, e, keys)
-        if done is not None:
+        done = batch_file(folder, s, e).exists() and _finished(folder, s, e, keyer.of(cases, s, e, (merged, True)))
+        if done:
             results.append(done)
         else:
-            tasks.append((merged, cases.slice(s, e), keys, s, str(folder)))
+            tasks.append((merged, cases.slice(s, e), s, str(folder)))
     bar = _progress(cases.count, sum(r["count"] for r in results)) if progress else None
     try:
         for res in _results(pool, tasks):

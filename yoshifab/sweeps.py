@@ -347,7 +347,14 @@ def _executor(kind: str, jobs: int, scheduler: str | None):
         if scheduler:
             client, cluster = Client(scheduler), None
         else:
-            cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None)
+            import dask
+
+            # A worker's statistical profiler samples its threads every 10 ms (GIL time taken
+            # from the cases), and Dask's MALLOC_TRIM_THRESHOLD_ makes glibc map and unmap
+            # every numpy temporary: both cost a batch of array math ~10-20 % here.
+            with dask.config.set({"distributed.worker.profile.enabled": False,
+                                  "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+                cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None)
             client = Client(cluster)
         client.run(warm_up)  # every worker imports what a case needs now, not inside the first chunk
         return client, cluster
