@@ -368,25 +368,28 @@ def batch_file(folder: Path, start: int, stop: int) -> Path:
 
 
 def run_batch(task: tuple) -> dict:
-    """A worker's task: one batch, evaluated and written. ``task`` is
-    (merged, its cases, first case, folder): a few kB to send, whatever the batch."""
+    """A worker's task: one batch, evaluated. ``task`` is (merged, its cases, first case): a few kB
+    to send, whatever the batch; the rows come back as Parquet bytes (~40 bytes a case), which
+    the sweep writes, so workers on a cluster need no shared folder."""
+    import io
+
     import pyarrow.parquet as pq
 
-    from .export.write import write_atomic
-
-    merged, cases, first, folder = task
+    merged, cases, first = task
     t = time.perf_counter()
     keys = _Keys(merged, cases, True).of(cases, 0, cases.count, (merged, True))
     table, slow = evaluate_rows(merged, cases, keys, first)
-    import io
-
     buf = io.BytesIO()
     pq.write_table(table, buf)
-    write_atomic(batch_file(Path(folder), first, first + cases.count), buf.getvalue())
+    return {"first": first, "count": cases.count, "counts": _counts(table), "slow": slow,
+            "seconds": time.perf_counter() - t, "parquet": buf.getvalue()}
+
+
+def _counts(table) -> dict:
     counts: dict = {}
     for s in table.column("status").to_pylist():
         counts[s] = counts.get(s, 0) + 1
-    return {"first": first, "count": cases.count, "counts": counts, "slow": slow, "seconds": time.perf_counter() - t}
+    return counts
 
 
 def _finished(folder: Path, start: int, stop: int, keys: list[str]) -> dict | None:
@@ -402,10 +405,7 @@ def _finished(folder: Path, start: int, stop: int, keys: list[str]) -> dict | No
         return None
     if t.column("key").to_pylist() != keys:
         return None
-    counts: dict = {}
-    for s in t.column("status").to_pylist():
-        counts[s] = counts.get(s, 0) + 1
-    return {"first": start, "count": stop - start, "counts": counts, "slow": 0, "seconds": 0.0}
+    return {"first": start, "count": stop - start, "counts": _counts(t), "slow": 0, "seconds": 0.0}
 
 
 def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, executor: str = "process",
@@ -419,6 +419,7 @@ def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, execu
     Raises:
         ParamError: ``folder`` holds another sweep.
     """
+    from .export.write import write_atomic
     from .sweeps import _check_definition, _executor, _progress, close, definition
 
     jobs = jobs or os.cpu_count() or 1
@@ -438,10 +439,11 @@ def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, execu
         if done:
             results.append(done)
         else:
-            tasks.append((merged, cases.slice(s, e), s, str(folder)))
+            tasks.append((merged, cases.slice(s, e), s))
     bar = _progress(cases.count, sum(r["count"] for r in results)) if progress else None
     try:
         for res in _results(pool, tasks):
+            write_atomic(batch_file(folder, res["first"], res["first"] + res["count"]), res.pop("parquet"))
             results.append(res)
             if bar:
                 bar[0].advance(bar[1], res["count"])
