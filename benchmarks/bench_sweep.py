@@ -6,6 +6,7 @@
   pool (evaluate, write each batch's Parquet), median of 3;
 * the scan: cases/s against batch size, process pool vs Dask LocalCluster,
   1 and 2 workers; full builds case by case in automatic chunks, pool vs Dask;
+* Dask against the pool: the two interleaved three times, the median ratio;
 * ``--million``: ``yoshifab sweep --metrics-only`` over a 10^6-case grid, the
   whole command as a user runs it (start-up, sweep, table, charts), wall time
   and peak memory, then the same command with ``--resume`` (nothing left to do);
@@ -26,7 +27,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from yoshifab.bench import sweep_agreement, sweep_cases, sweep_rate
+from yoshifab.bench import dask_ratio, sweep_agreement, sweep_cases, sweep_rate
 from yoshifab.bench import sweep_chart as chart
 from yoshifab.bench import sweep_scan as scan
 
@@ -64,11 +65,9 @@ def main() -> None:
     for r in rows:
         print(f"| {r['depth']} | {r['executor']} | {r['workers']} | {r['batch'] or r['chunk']} | {r['cases']} "
               f"| {r['running']:,.1f} | {r['whole']:,.1f} | {r['startup_s']:.2f} |")
-    for depth in ("metrics-only", "full build"):
-        pick = {r["executor"]: r for r in rows if r["depth"] == depth and r["chunk"] == "auto" and r["workers"] == 2}
-        if "dask" in pick:
-            print(f"{depth}: Dask / process pool, 2 workers: {pick['dask']['running'] / pick['process']['running']:.0%} "
-                  f"running, {pick['dask']['whole'] / pick['process']['whole']:.0%} whole")
+    for depth, r in dask_ratio(metrics, full).items():
+        print(f"{depth}: Dask / process pool, 2 workers, interleaved 3 times: median {r['median']:.0%} running "
+              f"({', '.join(f'{x:.0%}' for x in r['ratios'])})")
     agree = sweep_agreement(400)
     print(f"agreement: {agree['cases']} random cases ({agree['statuses']}), {agree['rows_differ']} rows differ, "
           f"largest relative difference {agree['max_rel_diff']:.2g}; {agree['one_by_one']} run one by one")

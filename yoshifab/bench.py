@@ -21,6 +21,7 @@ import csv
 import io
 import json
 import math
+import os
 import statistics
 import subprocess
 import sys
@@ -56,11 +57,20 @@ print(time.perf_counter() - t, resource.getrusage(resource.RUSAGE_CHILDREN).ru_m
 """
 
 
+#: Commands run as on a user's install: with Python's bytecode cache (a wheel
+#: install compiles it; this machine sets PYTHONDONTWRITEBYTECODE=1, which
+#: would have every command compile the package again: ~0.1 s).
+_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def whole_process(args: list[str], repeat: int) -> tuple[float, float]:
-    """Median wall time (s) and peak RSS (MiB) of a command, each run in a fresh parent."""
+    """Median wall time (s) and peak RSS (MiB) of a command, each run in a fresh parent
+    (after one unmeasured run, which writes the bytecode cache)."""
     times, rss = [], []
+    subprocess.run(args, capture_output=True, env=_ENV)
     for _ in range(repeat):
-        out = subprocess.run([sys.executable, "-c", _CHILD, *args], capture_output=True, text=True, check=True)
+        out = subprocess.run([sys.executable, "-c", _CHILD, *args], capture_output=True, text=True, check=True,
+                             env=_ENV)
         dt, kb, rc = out.stdout.split()
         if rc != "0":
             raise RuntimeError(f"{' '.join(args)} exited {rc}")
@@ -221,10 +231,23 @@ def sweep_scan(metrics, full, batches=BATCHES, quick: bool = False):
             rows.append({"depth": "metrics-only", "executor": executor, "workers": jobs,
                          "chunk": "auto" if size == BATCH else size, "batch": size, "cases": metrics.count,
                          **sweep_rate(metrics, True, jobs, "process" if executor == "serial" else executor, size)})
-        if executor != "serial":
+        if executor != "serial" and jobs == 2:
             rows.append({"depth": "full build", "executor": executor, "workers": 2, "chunk": "auto", "batch": None,
                          "cases": len(full), **sweep_rate(full, False, 2, executor)})
     return rows
+
+
+def dask_ratio(metrics, full, rounds: int = 3) -> dict:
+    """Dask against the process pool, 2 workers, default batch / automatic chunks: the two
+    interleaved ``rounds`` times (the machine is noisy), the median of the ratios (running)."""
+    out = {}
+    for depth, cases, metrics_only in (("metrics-only", metrics, True), ("full build", full, False)):
+        ratios = []
+        for _ in range(rounds):
+            pool = sweep_rate(cases, metrics_only, 2, "process")["running"]
+            ratios.append(sweep_rate(cases, metrics_only, 2, "dask")["running"] / pool)
+        out[depth] = {"median": statistics.median(ratios), "ratios": ratios}
+    return out
 
 
 def sweep_chart(rows):
