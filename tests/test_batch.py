@@ -135,3 +135,15 @@ def test_vectorized_tilt_equals_the_scalar_bisection():
     want = [one_popout(float(b))["gamma"] for b in betas]
     assert np.max(np.abs(got - want)) < 1e-12
     assert math.degrees(got[0]) == pytest.approx(41.81, abs=0.01)  # the paper's tilt at the bound
+
+
+def test_cases_the_arrays_do_not_cover_run_one_by_one(tmp_path):
+    """A printer key is not a design field: those cases take the per-case path, rows the same."""
+    cases = [{"printer.nozzle_mm": 0.4, "beta_deg": 32.0}, {"printer.nozzle_mm": 0.8, "beta_deg": 36.0},
+             {"printer.nozzle_mm": 9.0}]
+    ref = run(cases, MERGED, tmp_path / "one", jobs=1, progress=False)
+    done = sb.run(sb.Cases.listed(cases), MERGED, tmp_path / "arr", jobs=1, progress=False)
+    got = sb.rows(tmp_path / "arr")
+    assert done["slow"] == 3 and [r["status"] for r in got][2] == "invalid"  # nozzle 9 mm is out of bound
+    assert not [m for a, b in zip(got, ref) for m in _same(a, b)]
+    assert "thickness.features" in got[1]["reasons"]  # d3 = 0.5 mm under a 0.8 mm nozzle

@@ -209,6 +209,10 @@ def _values(cases: Cases, base: Params) -> _Values:
     specs = {f.name: f.metadata["spec"] for f in fields(Params) if f.metadata.get("spec")}
     coerced, valid, error, kind = {}, {}, {}, {}
     for k in cases.keys:
+        if k not in FIELDS:  # a printer or material key: its cases run one by one
+            n = len(cases.values[k]) + 1
+            coerced[k], valid[k], error[k], kind[k] = None, np.ones(n, bool), [""] * n, [None] * n
+            continue
         out, good, text = [], [], []
         for v in cases.values[k]:
             try:
@@ -219,7 +223,7 @@ def _values(cases: Cases, base: Params) -> _Values:
                 out.append(getattr(base, k))
                 good.append(False)
                 text.append(str(exc))
-        coerced[k] = np.array(out + [getattr(base, k)]) if k in FIELDS else None
+        coerced[k] = np.array(out + [getattr(base, k)])
         valid[k], error[k] = np.array(good + [True]), text + [""]
         kind[k] = [_as_kind(k, v) for v in cases.values[k]] + [None]
     return _Values(coerced, valid, error, kind)
