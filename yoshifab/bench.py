@@ -309,7 +309,7 @@ def plan_panel(quick: bool) -> dict:
 
 
 def budgets(quick: bool, repeat: int, tmp: str, scale_rows: list[dict], plan: dict, floor_row: dict,
-            sweep_rows: list[dict]) -> list[dict]:
+            sweep_rows: list[dict], ratios: dict) -> list[dict]:
     measured = {"plan, 28 modules, default (s)": plan["default"]["median_s"],
                 "plan, 28 modules, --quality (s)": plan["quality"]["median_s"],
                 "plan, chain-made 28-module target recovered, search (s)": plan["recovery"]["max_s"],
@@ -328,10 +328,8 @@ def budgets(quick: bool, repeat: int, tmp: str, scale_rows: list[dict], plan: di
     measured["sweep metrics-only, one core (cases/s)"] = pick[("metrics-only", "serial")]["running"]
     measured["sweep metrics-only, 2 workers (cases/s)"] = pick[("metrics-only", "process")]["whole"]
     measured["sweep full builds (cases/s)"] = pick[("full build", "process")]["whole"]
-    for depth in ("metrics-only", "full build"):
-        if ("metrics-only", "dask") in pick:
-            measured[f"Dask / process pool, {depth} (ratio)"] = (pick[(depth, "dask")]["running"]
-                                                                 / pick[(depth, "process")]["running"])
+    for depth, r in ratios.items():  # interleaved runs (dask_ratio): one scan's pair is noise on 2 cores
+        measured[f"Dask / process pool, {depth} (ratio)"] = r["median"]
     rows = []
     for k, (op, target) in BUDGETS.items():
         if k not in measured:  # Dask not installed: nothing to compare
@@ -473,10 +471,12 @@ def run_bench(out: Path, quick: bool = False) -> dict:
         res["scaling"] = scaling([1, 3] if quick else [1, 3, 10, 36, 100], 1 if quick else 3, tmp)
         res["plan"] = plan_panel(quick)
         res["floor"] = floor(36, 1 if quick else 5, tmp)
-        res["sweep"] = sweep_scan(*sweep_cases(4000 if quick else 100_000, 6 if quick else 20),
-                                  batches=(1024, 16384) if quick else BATCHES, quick=quick)
+        cases = sweep_cases(4000 if quick else 200_000, 6 if quick else 20)
+        res["sweep"] = sweep_scan(*cases, batches=(1024, 16384) if quick else BATCHES, quick=quick)
+        res["dask_ratio"] = dask_ratio(*cases, rounds=1 if quick else 3) if any(
+            r["executor"] == "dask" for r in res["sweep"]) else {}
         res["budgets"] = budgets(quick, 1 if quick else 3, tmp, res["scaling"], res["plan"], res["floor"],
-                                 res["sweep"])
+                                 res["sweep"], res["dask_ratio"])
     table = io.StringIO()
     w = csv.writer(table, lineterminator="\n")
     w.writerow(["section", "key", "value"])
