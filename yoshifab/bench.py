@@ -201,7 +201,7 @@ def sweep_rate(cases, metrics_only, jobs, executor="process", chunk=None):
         tm = {}
         if metrics_only:
             done = sb.run(cases, merged, Path(tmp), jobs=jobs, executor=executor, progress=False, timings=tm,
-                          batch=chunk or sb.BATCH)
+                          batch=chunk)
             count, ok = done["count"], sum(v for k, v in done["counts"].items() if k in ("pass", "warn", "fail"))
         else:
             rows = run(cases, merged, Path(tmp), metrics_only=False, jobs=jobs, executor=executor,

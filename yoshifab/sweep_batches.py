@@ -31,6 +31,15 @@ from .params import Params, _set
 #: Cases a worker evaluates at once: big enough that numpy's per-call cost
 #: vanishes, small enough that a batch's arrays stay ~100 MB.
 BATCH = 16384
+#: A smaller sweep is cut into at least this many batches (of 256 cases or
+#: more), so that its workers share the per-beta fold solves (12 ms each).
+MIN_BATCHES = 8
+
+
+def batch_size(count: int) -> int:
+    """Cases per batch: a function of the sweep's size alone, so that a resumed
+    sweep cuts its cases where the killed one did, whatever its workers."""
+    return min(BATCH, max(256, math.ceil(count / MIN_BATCHES)))
 
 
 @dataclass(frozen=True)
@@ -414,7 +423,7 @@ def _finished(folder: Path, start: int, stop: int, keys: list[str]) -> dict | No
 
 def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, executor: str = "process",
         scheduler: str | None = None, progress: bool = True, stop_after: int | None = None,
-        timings: dict | None = None, batch: int = BATCH) -> dict:
+        timings: dict | None = None, batch: int | None = None) -> dict:
     """Run every batch of a metrics-only sweep not yet in ``folder/batches``.
 
     Returns:
@@ -436,6 +445,7 @@ def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, execu
     t1 = time.perf_counter()
     folder.mkdir(parents=True, exist_ok=True)
     _check_definition(folder, want)
+    batch = batch or batch_size(cases.count)
     ranges = [(s, min(s + batch, cases.count)) for s in range(0, cases.count, batch)]
     results, tasks = [], []
     for s, e in ranges:
