@@ -147,3 +147,15 @@ def test_cases_the_arrays_do_not_cover_run_one_by_one(tmp_path):
     assert done["slow"] == 3 and [r["status"] for r in got][2] == "invalid"  # nozzle 9 mm is out of bound
     assert not [m for a, b in zip(got, ref) for m in _same(a, b)]
     assert "thickness.features" in got[1]["reasons"]  # d3 = 0.5 mm under a 0.8 mm nozzle
+
+
+def test_a_design_the_arrays_break_on_is_an_error_row_as_per_case(tmp_path):
+    """beta = 89.9999 deg: the rigid module of a pop-out state does not close (GeometryError in the
+    fold model); the batch falls back to run_case, whose row says so, and the sweep goes on."""
+    cases = [{"beta_deg": 89.9999, "seam_overlap_mm": 1.5}, {"beta_deg": 36.0}, {"beta_deg": 89.9999}]
+    ref = run(cases, MERGED, tmp_path / "one", jobs=1, progress=False)
+    sb.run(sb.Cases.listed(cases), MERGED, tmp_path / "arr", jobs=1, progress=False)
+    got = sb.rows(tmp_path / "arr")
+    assert [r["status"] for r in ref] == ["error", "pass", "invalid"]  # the third: refused before any fold
+    assert "GeometryError" in got[0]["reasons"]
+    assert not [m for a, b in zip(got, ref) for m in _same(a, b)]

@@ -98,7 +98,7 @@ def evaluate(base: Params, cols: dict[str, np.ndarray]) -> Batch:
     refused |= _refused_by_layout(d, lay, mg)
     area = _areas(d, lay, mg)
     warn, fail = _checks(base, d, lay, area, mg)
-    fold = _fold(base, d, mg)
+    fold = _fold(base, d, mg, ~refused)  # refused designs have no folds to model
     warn |= fold["warn"]
     fail |= fold["fail"]
     kin = _kinematics(d)
@@ -337,8 +337,8 @@ def _modelled(d: dict) -> np.ndarray:
     return (d["n"] == 3) & (d["beta_deg"] >= GOLDEN_BETA_DEG)
 
 
-def _fold(base: Params, d: dict, mg: _Margins) -> dict:
-    """The strip model's figures and findings (``pipeline._fold_findings``) over the batch."""
+def _fold(base: Params, d: dict, mg: _Margins, live: np.ndarray) -> dict:
+    """The strip model's figures and findings (``pipeline._fold_findings``) over the ``live`` cases."""
     from .kinematics.hinge import ORIENTATIONS, WORSE_TOL_MM, printed_report
     from .kinematics.popout import one_popout_gamma
     from .kinematics.table1 import STATES
@@ -346,7 +346,7 @@ def _fold(base: Params, d: dict, mg: _Margins) -> dict:
     n_cases = len(d["n"])
     warn, fail = np.zeros(n_cases, np.int64), np.zeros(n_cases, np.int64)
     tilt, margin = np.full(n_cases, np.nan), np.full(n_cases, np.nan)
-    on = _modelled(d)
+    on = _modelled(d) & live
     if not on.any():
         return {"warn": warn, "fail": fail, "tilt": tilt, "margin": margin}
     idx = np.flatnonzero(on)
@@ -354,7 +354,9 @@ def _fold(base: Params, d: dict, mg: _Margins) -> dict:
     betas, which = np.unique(beta, return_inverse=True)
     which = which.reshape(-1)
     tilt[idx] = np.degrees(one_popout_gamma(betas))[which]
-    worst = np.stack([_worst_deg(float(b)) for b in betas])[which]  # (cases, orientation, state, kind)
+    solved = [_solved_worst_deg(float(b)) for b in betas]
+    mg.unsure[idx] |= np.array([w is None for w in solved])[which]  # no rigid module closes: case by case
+    worst = np.stack([np.zeros((2, 8, 2)) if w is None else w for w in solved])[which]  # (cases, o, state, kind)
     dd = np.stack([d["d2_mm"][idx], d["d1_mm"][idx]], -1)           # kind 0 horizontal, 1 inclined
     d3, t1, t2, t3 = (d[k][idx][:, None, None, None] for k in ("d3_mm", "t1_mm", "t2_mm", "t3_mm"))
     clear, squash = np.empty(worst.shape), np.empty(worst.shape)
@@ -395,6 +397,16 @@ def _fold(base: Params, d: dict, mg: _Margins) -> dict:
     mg.unsure[idx] |= mg_sub.unsure
     warn[idx], fail[idx] = w, f
     return {"warn": warn, "fail": fail, "tilt": tilt, "margin": margin}
+
+
+def _solved_worst_deg(beta_deg: float) -> np.ndarray | None:
+    """:func:`_worst_deg`, or None where the rigid module does not close (the per-case path's error)."""
+    from .errors import GeometryError
+
+    try:
+        return _worst_deg(beta_deg)
+    except GeometryError:
+        return None
 
 
 @lru_cache(maxsize=65536)

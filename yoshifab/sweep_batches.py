@@ -271,62 +271,64 @@ def evaluate_rows(merged: dict, cases: Cases, keys: list[str], first: int):
         reasons[bad] = np.array(vals.error[k], object)[idx[k][bad]]
     refused = reasons != None  # noqa: E711  (element-wise)
     status = np.where(refused, "invalid", "").astype(object)
-    one_by_one = np.zeros(count, bool) if supported else ~refused
+    runs: dict[int, dict] = {}  # case -> its row from run_case, for every case run one by one
+
+    def one_by_one(i: int) -> dict:
+        runs[i] = run_case((first + i, keys[i], cases.dicts(i, i + 1)[0], merged, True, None))
+        return runs[i]
+
     metrics: dict = {}
-    todo = np.flatnonzero(~refused & ~one_by_one)
     cols = {k: vals.coerced[k][idx[k]] for k in cases.keys} if supported else {}
     undecided, sure_refused = [], np.zeros(count, bool)
-    if len(todo):
-        ns = cols["n"][todo] if "n" in cols else np.full(len(todo), base.n)
-        for n in np.unique(ns):  # the layout's arrays hold one n
-            part = todo[ns == n]
+    todo = np.flatnonzero(~refused) if supported else np.zeros(0, np.int64)
+    ns = cols["n"][todo] if "n" in cols else np.full(len(todo), base.n)
+    for n in np.unique(ns):  # the layout's arrays hold one n
+        part = todo[ns == n]
+        try:
             res = batch.evaluate(base, {k: v[part] for k, v in cols.items()})
-            for k, v in res.columns.items():
-                if k not in metrics:
-                    metrics[k] = np.zeros(count, np.asarray(v).dtype)
-                metrics[k][part] = v
-            status[part], reasons[part] = res.status, res.reasons
-            undecided.append(part[res.slow])
-            sure_refused[part[res.refused]] = True
-    undecided = np.concatenate(undecided) if undecided else np.zeros(0, np.int64)
+        except Exception:  # a design the arrays break on (a rigid module that does not close): case by case,
+            undecided.append(part)  # where run_case makes it an error row, as a sweep does
+            continue
+        for k, v in res.columns.items():
+            if k not in metrics:
+                metrics[k] = np.zeros(count, np.asarray(v).dtype)
+            metrics[k][part] = v
+        status[part], reasons[part] = res.status, res.reasons
+        undecided.append(part[res.slow])
+        sure_refused[part[res.refused]] = True
+    if not supported:
+        undecided.append(np.flatnonzero(~refused))
     # Of the undecided, the surely refused share their words by the fields a bound reads.
-    dicts = None
-    run: dict[int, dict] = {}
     built = np.zeros(count, bool)
-    if len(undecided):
-        dicts = cases.dicts(0, count)
-        groups: dict = {}
-        for i in undecided.tolist():
-            if sure_refused[i]:
-                groups.setdefault(tuple(cols[k][i].item() for k in cols if k not in _NOT_IN_BOUNDS), []).append(i)
-            else:
-                run[i] = run_case((first + i, keys[i], dicts[i], merged, True, None))
-        for members in groups.values():
-            row = run_case((first + members[0], keys[members[0]], dicts[members[0]], merged, True, None))
-            if row["status"] == "invalid":
-                status[members], reasons[members] = "invalid", row["reasons"]
-                refused[members] = True
-                built[members] = row["n"] is not None  # refused by the layout's bounds: the row has its design
-            else:  # not refused after all: each its own
-                run.update({i: run_case((first + i, keys[i], dicts[i], merged, True, None)) for i in members})
-    one_by_one_idx = sorted(set(np.flatnonzero(one_by_one).tolist()) | set(run))
-    if dicts is None and one_by_one_idx:
-        dicts = cases.dicts(0, count)
-    for i in one_by_one_idx:
-        if i not in run:
-            run[i] = run_case((first + i, keys[i], dicts[i], merged, True, None))
-    fast = np.flatnonzero(~refused & ~np.isin(np.arange(count), one_by_one_idx))
-    refused_idx = np.flatnonzero(refused & ~np.isin(np.arange(count), one_by_one_idx))
-    per_case = (time.perf_counter() - t0) / max(count - len(run), 1)
+    groups: dict = {}
+    for i in (np.concatenate(undecided).tolist() if undecided else []):
+        if sure_refused[i]:
+            groups.setdefault(tuple(cols[k][i].item() for k in cols if k not in _NOT_IN_BOUNDS), []).append(i)
+        else:
+            one_by_one(i)
+    for members in groups.values():
+        row = one_by_one(members[0])
+        if row["status"] == "invalid":
+            del runs[members[0]]
+            status[members], reasons[members] = "invalid", row["reasons"]
+            refused[members] = True
+            built[members] = row["n"] is not None  # refused by the layout's bounds: the row has its design
+        else:  # not refused after all: each its own
+            for i in members[1:]:
+                one_by_one(i)
+    ran = np.zeros(count, bool)
+    ran[list(runs)] = True
+    fast, refused_idx = np.flatnonzero(~refused & ~ran), np.flatnonzero(refused & ~ran)
+    per_case = (time.perf_counter() - t0) / max(count - len(runs), 1)
     sch = schema()
     parts = [_table(sch, first, fast, keys, status, reasons, metrics, per_case),
              _refused_table(sch, first, refused_idx, keys, reasons, cases, vals, idx, per_case,
                             built, {f: cols[f] if f in cols else np.full(count, getattr(base, f)) for f in PARAMS})]
-    if run:
-        parts.append(pa.Table.from_pylist([{f: run[i].get(f) for f in sch.names} for i in one_by_one_idx], schema=sch))
+    if runs:
+        parts.append(pa.Table.from_pylist([{f: runs[i].get(f) for f in sch.names} for i in sorted(runs)], schema=sch))
     table = pa.concat_tables(parts)
     table = table.take(np.argsort(table.column("case").to_numpy(), kind="stable"))
-    return table, len(run)
+    return table, len(runs)
 
 
 def _columns(sch, first, rows, keys, seconds, status, reasons, value):
