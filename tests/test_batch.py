@@ -147,6 +147,11 @@ def test_cases_the_arrays_do_not_cover_run_one_by_one(tmp_path):
     assert done["slow"] == 3 and [r["status"] for r in got][2] == "invalid"  # nozzle 9 mm is out of bound
     assert not [m for a, b in zip(got, ref) for m in _same(a, b)]
     assert "thickness.features" in got[1]["reasons"]  # d3 = 0.5 mm under a 0.8 mm nozzle
+    from yoshifab.sweeps import case_key
+
+    listed = [{"tpu.density_g_cm3": 1.3, "beta_deg": 33.0}, {"beta_deg": 34.0}, {"tpu.density_g_cm3": 1.1}]
+    c = sb.Cases.listed(listed)  # a case leaving a key out takes the base's value, in its hash too
+    assert sb._Keys(MERGED, c, True).of(c, 0, 3) == [case_key(MERGED, x, True) for x in listed]
 
 
 def test_a_design_the_arrays_break_on_is_an_error_row_as_per_case(tmp_path):

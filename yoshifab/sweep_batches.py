@@ -135,15 +135,13 @@ class _Keys:
         m = {"design": dict(merged.get("design", {})), "printer": dict(merged.get("printer", {})),
              "materials": {k: dict(v) for k, v in merged.get("materials", {}).items()}}
         base = json.loads(_canonical(m))
-        slots = {}
+        self.merged, self.metrics_only = merged, metrics_only
         for j, k in enumerate(cases.keys):
-            slot = f"@@yoshifab-slot-{j}@@"
             try:
-                _set(m, k, slot)
+                _set(m, k, f"@@yoshifab-slot-{j}@@")
             except ParamError:
                 self.parts = None  # an unknown key: case by case (its hash keeps the key as given)
                 return
-            slots[slot] = k
         blob = _canonical({"case": m, "metrics_only": bool(metrics_only)})
         pieces = blob.split('"@@yoshifab-slot-')
         self.parts = [pieces[0]]
@@ -154,17 +152,17 @@ class _Keys:
             self.parts.append(rest)
         self.json = {}
         for k in cases.keys:
-            table, name = _where(k)
-            default = _canonical(base[table][name]) if name in base.get(table, {}) else None
-            self.json[k] = [_canonical(v) for v in cases.values[k]] + [default]  # index -1: the base's
-        self.merged, self.metrics_only = merged, metrics_only
+            default = _base_value(base, k)
+            self.json[k] = [_canonical(v) for v in cases.values[k]] + [  # index -1: the base's
+                None if default is _MISSING else _canonical(default)]
 
-    def of(self, cases: Cases, start: int, stop: int, fallback=None) -> list[str]:
+    def of(self, cases: Cases, start: int, stop: int) -> list[str]:
+        """The keys of cases ``start .. stop - 1``."""
         idx = cases.indices(start, stop)
         if self.parts is None or any(j[-1] is None and np.any(idx[k] < 0) for k, j in self.json.items()):
-            from .sweeps import case_key
+            from .sweeps import case_key  # a key the base lacks, left out by a case: its own canonical form
 
-            return [case_key(fallback[0], c, fallback[1]) for c in cases.dicts(start, stop)]
+            return [case_key(self.merged, c, self.metrics_only) for c in cases.dicts(start, stop)]
         cols = [[self.json[k][i] for i in idx[k].tolist()] for k in self.order]
         head, tail = self.parts[0], self.parts[1:]
         out = []
@@ -174,13 +172,22 @@ class _Keys:
         return out
 
 
-def _where(key: str) -> tuple[str, str]:
+_MISSING = object()
+
+
+def _base_value(base: dict, key: str):
+    """The base profile's value of an override key (as ``params._set`` reads it), or _MISSING."""
     from .params import ALIASES
 
     head, _, tail = key.partition(".")
-    if not tail:
-        return "design", ALIASES.get(key, key)
-    return ("printer", tail) if head == "printer" else ("materials", tail)
+    path = (("design", ALIASES.get(key, key)) if not tail else ("printer", tail) if head == "printer"
+            else ("materials", head, tail))
+    node = base
+    for part in path:
+        if not isinstance(node, dict) or part not in node:
+            return _MISSING
+        node = node[part]
+    return node
 
 
 # ----- one batch -----
@@ -392,7 +399,7 @@ def run_batch(task: tuple) -> dict:
 
     merged, cases, first = task
     t = time.perf_counter()
-    keys = _Keys(merged, cases, True).of(cases, 0, cases.count, (merged, True))
+    keys = _Keys(merged, cases, True).of(cases, 0, cases.count)
     table, slow = evaluate_rows(merged, cases, keys, first)
     buf = io.BytesIO()
     pq.write_table(table, buf)
@@ -435,7 +442,7 @@ def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, execu
         ParamError: ``folder`` holds another sweep.
     """
     from .export.write import write_atomic
-    from .sweeps import _check_definition, _executor, _progress, close, definition
+    from .sweeps import _check_definition, _executor, _progress, definition, wind_down
 
     jobs = jobs or os.cpu_count() or 1
     t0 = time.perf_counter()
@@ -451,7 +458,7 @@ def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, execu
     ranges = [(s, min(s + batch, cases.count)) for s in range(0, cases.count, batch)]
     results, tasks = [], []
     for s, e in ranges:
-        done = batch_file(folder, s, e).exists() and _finished(folder, s, e, keyer.of(cases, s, e, (merged, True)))
+        done = batch_file(folder, s, e).exists() and _finished(folder, s, e, keyer.of(cases, s, e))
         if done:
             results.append(done)
         else:
@@ -466,11 +473,7 @@ def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, execu
             if stop_after is not None and len(results) >= stop_after:
                 break
     finally:
-        if timings is not None:
-            timings.update(startup_s=t1 - t0, run_s=time.perf_counter() - t1)
-        if bar:
-            bar[0].stop()
-        close(pool, cluster)
+        wind_down(timings, t0, t1, bar, pool, cluster)
     counts: dict = {}
     for r in results:
         for k, v in r["counts"].items():

@@ -416,16 +416,17 @@ def run(cases: list[dict], merged: dict, folder: Path, metrics_only: bool = True
                 if stop_after is not None and new >= stop_after:
                     break
     finally:
-        if timings is not None:
-            timings.update(startup_s=t1 - t0, run_s=time.perf_counter() - t1)
-        if bar:
-            bar[0].stop()
-        close(pool, cluster)
+        wind_down(timings, t0, t1, bar, pool, cluster)
     return [{**done[k], "case": i} for i, k in enumerate(keys) if k in done]
 
 
-def close(pool, cluster) -> None:
-    """Stop an executor from :func:`_executor` (pending work is dropped)."""
+def wind_down(timings: dict | None, t0: float, t1: float, bar, pool, cluster) -> None:
+    """The end of a run, however it ends: its timings (start-up ``t0..t1``, the run since),
+    the progress bar stopped, the executor closed (pending work is dropped)."""
+    if timings is not None:
+        timings.update(startup_s=t1 - t0, run_s=time.perf_counter() - t1)
+    if bar:
+        bar[0].stop()
     if pool is not None:
         (pool.close() if hasattr(pool, "gather") else pool.shutdown(cancel_futures=True))
     if cluster is not None:
