@@ -518,18 +518,22 @@ def finish(folder: Path, target: Path, varied: list[str]) -> list[Path]:
     from .sweeps import METRICS, PARAMS, charts
 
     files = batch_files(folder)
-    total, filled = 0, {}
-    for f in files:
-        t = pq.read_table(f)
-        total += t.num_rows
-        for name in PARAMS:
-            filled[name] = filled.get(name, 0) + t.num_rows - t.column(name).null_count
-    names = list(METRICS) + [k for k in PARAMS if filled.get(k)]
+    total, filled = 0, dict.fromkeys(PARAMS, 0)
+    for f in files:  # which parameters any row has, from the files' footers (no column read)
+        meta = pq.ParquetFile(f).metadata
+        total += meta.num_rows
+        where = {meta.schema.column(j).name: j for j in range(meta.num_columns)}
+        for g in range(meta.num_row_groups):
+            group = meta.row_group(g)
+            for name in PARAMS:
+                stats = group.column(where[name]).statistics
+                nulls = stats.null_count if stats is not None and stats.has_null_count else 0
+                filled[name] += group.num_rows - nulls
+    names = list(METRICS) + [k for k in PARAMS if filled[k]]
     step = max(1, math.ceil(total / CHART_ROWS))
     sample, seen = [], 0
     parquet_tmp, csv_tmp = folder / ".results.parquet.part", folder / ".results.csv.part"
-    writer = pq.ParquetWriter(parquet_tmp, schema().select(names) if hasattr(pa.Schema, "select") else
-                              pa.schema([schema().field(n) for n in names]))
+    writer = pq.ParquetWriter(parquet_tmp, pa.schema([schema().field(n) for n in names]))
     try:
         with open(csv_tmp, "wb") as out:
             out.write((",".join(names) + "\n").encode())
