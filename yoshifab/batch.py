@@ -81,9 +81,7 @@ class _Margins:
         close = np.abs(a - b) <= SURE * np.maximum(s, 1e-300)
         if where is not None:
             close = close & where
-        close = np.broadcast_to(close, np.broadcast_shapes(close.shape, (len(self.unsure),)) if close.ndim <= 1
-                                else close.shape)
-        self.unsure |= close.reshape(len(self.unsure), -1).any(1) if close.ndim > 1 else close
+        self.unsure |= close.reshape(len(self.unsure), -1).any(1)  # every call has a per-case operand
         return a > b
 
 
