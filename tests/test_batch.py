@@ -8,10 +8,11 @@ import pytest
 
 from yoshifab import sweep_batches as sb
 from yoshifab.batch import strip_folds
+from yoshifab.bench import row_differences
 from yoshifab.kinematics.hinge import strip_fold
 from yoshifab.kinematics.popout import one_popout, one_popout_gamma
 from yoshifab.params import GOLDEN_BETA_DEG
-from yoshifab.sweeps import TIMING, make_params_profile, run
+from yoshifab.sweeps import make_params_profile, run
 
 MERGED = make_params_profile("table2", {})
 
@@ -44,19 +45,8 @@ def _random_cases(seed: int, count: int) -> list[dict]:
     return out
 
 
-def _same(a: dict, b: dict) -> list[str]:
-    bad = []
-    for k, y in b.items():
-        if k in TIMING:
-            continue
-        x = a.get(k)
-        if isinstance(y, float) and isinstance(x, float):
-            ok = abs(x - y) <= 1e-9 * max(1.0, abs(y))
-        else:
-            ok = x == y
-        if not ok:
-            bad.append(f"case {b['case']} {k}: arrays {x!r}, per case {y!r}")
-    return bad
+def _differ(got: list[dict], ref: list[dict]) -> list[str]:
+    return row_differences(got, ref)[0]
 
 
 @pytest.mark.parametrize("seed", [1, 2])
@@ -66,7 +56,7 @@ def test_rows_equal_the_per_case_path(tmp_path, seed):
     done = sb.run(sb.Cases.listed(cases), MERGED, tmp_path / "arr", jobs=1, progress=False, batch=64)
     got = sb.rows(tmp_path / "arr")
     assert [r["case"] for r in got] == list(range(len(cases)))
-    bad = [m for a, b in zip(got, ref) for m in _same(a, b)]
+    bad = _differ(got, ref)
     assert not bad, bad[:10]
     statuses = {r["status"] for r in ref}
     assert {"pass", "warn", "fail", "invalid"} <= statuses  # the suite reaches every verdict
@@ -83,7 +73,7 @@ def test_a_grid_runs_as_arrays_and_its_keys_are_the_case_keys(tmp_path):
     assert done["slow"] == 0 and len(got) == 12
     assert [r["key"] for r in got] == [case_key(MERGED, c, True) for c in cases.dicts(0, 12)]
     ref = run(cases.dicts(0, 12), MERGED, tmp_path / "ref", jobs=1, progress=False)
-    assert not [m for a, b in zip(got, ref) for m in _same(a, b)]
+    assert not _differ(got, ref)
 
 
 def test_a_killed_batched_sweep_resumes_by_batch(tmp_path):
@@ -145,7 +135,7 @@ def test_cases_the_arrays_do_not_cover_run_one_by_one(tmp_path):
     done = sb.run(sb.Cases.listed(cases), MERGED, tmp_path / "arr", jobs=1, progress=False)
     got = sb.rows(tmp_path / "arr")
     assert done["slow"] == 3 and [r["status"] for r in got][2] == "invalid"  # nozzle 9 mm is out of bound
-    assert not [m for a, b in zip(got, ref) for m in _same(a, b)]
+    assert not _differ(got, ref)
     assert "thickness.features" in got[1]["reasons"]  # d3 = 0.5 mm under a 0.8 mm nozzle
     from yoshifab.sweeps import case_key
 
@@ -163,4 +153,4 @@ def test_a_design_the_arrays_break_on_is_an_error_row_as_per_case(tmp_path):
     got = sb.rows(tmp_path / "arr")
     assert [r["status"] for r in ref] == ["error", "pass", "invalid"]  # the third: refused before any fold
     assert "GeometryError" in got[0]["reasons"]
-    assert not [m for a, b in zip(got, ref) for m in _same(a, b)]
+    assert not _differ(got, ref)

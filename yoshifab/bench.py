@@ -490,11 +490,35 @@ def run_bench(out: Path, quick: bool = False) -> dict:
     return res
 
 
+def row_differences(got: list[dict], ref: list[dict], rtol: float = 1e-9) -> tuple[list[str], float]:
+    """Where two sweeps' rows differ, case by case (floats beyond ``rtol`` relative, the rest
+    exactly; timings aside), and the largest relative difference of any float."""
+    from .sweeps import TIMING
+
+    notes, worst = [], 0.0
+    for a, b in zip(got, ref):
+        for k, y in b.items():
+            x = a.get(k)
+            if k in TIMING:
+                continue
+            if isinstance(x, float) and isinstance(y, float):
+                rel = abs(x - y) / max(1.0, abs(y))
+                worst = max(worst, rel)
+                same = rel <= rtol
+            else:
+                same = x == y
+            if not same:
+                notes.append(f"case {b['case']} {k}: arrays {x!r}, per case {y!r}")
+    if len(got) != len(ref):
+        notes.append(f"case count: arrays {len(got)}, per case {len(ref)}")
+    return notes, worst
+
+
 def sweep_agreement(count: int, seed: int = 0) -> dict:
     """Array math against the per-case path on ``count`` random cases across the design space
     (refused ones among them): rows that differ (beyond 1e-9 relative) and the largest difference."""
     from . import sweep_batches as sb
-    from .sweeps import TIMING, make_params_profile, run
+    from .sweeps import make_params_profile, run
 
     rng = np.random.default_rng(seed)
     betas = list(np.round(rng.uniform(30, 60, 24), 3)) + ["golden"]
@@ -508,20 +532,8 @@ def sweep_agreement(count: int, seed: int = 0) -> dict:
         ref = run(cases, merged, Path(tmp) / "one", jobs=1, progress=False)
         done = sb.run(sb.Cases.listed(cases), merged, Path(tmp) / "arr", jobs=1, progress=False)
         got = sb.rows(Path(tmp) / "arr")
-    worst, differ = 0.0, 0
-    for a, b in zip(got, ref):
-        same = True
-        for k, y in b.items():
-            x = a.get(k)
-            if k in TIMING:
-                continue
-            if isinstance(x, float) and isinstance(y, float):
-                rel = abs(x - y) / max(1.0, abs(y))
-                worst = max(worst, rel)
-                same &= rel <= 1e-9
-            else:
-                same &= x == y
-        differ += not same
+    notes, worst = row_differences(got, ref)
+    differ = len({n.split(" ")[1] for n in notes})
     statuses: dict = {}
     for r in ref:
         statuses[r["status"]] = statuses.get(r["status"], 0) + 1
