@@ -9,7 +9,8 @@ import pytest
 
 from yoshifab import build, default_params
 from yoshifab.bodies import Solid
-from yoshifab.export.stl import read_stl, stl_bytes
+from yoshifab.bodies import mesh_status
+from yoshifab.export.stl import read_back, read_stl, signed_volume, stl_bytes
 from yoshifab.pipeline import validate
 
 
@@ -69,6 +70,45 @@ def test_sunk_nylon_fails_the_overlap_check(one):
     sunk = replace(ny, vertices=ny.vertices - (0, 0, 0.3), manifold=ny.manifold.translate((0.0, 0.0, -0.3)))
     bad = _bad(_findings(b, solids={**b.solids, "nylon": sunk}, stl=stl), "bodies.overlap")
     assert bad and bad[0].value > 100  # mm^3 shared
+
+
+def _corner_rows(v, t):
+    """A mesh as the sorted rows of its triangles' corners: the same for any vertex order."""
+    rows = v[t].reshape(len(t), 9)
+    return rows[np.lexsort(rows.T[::-1])]
+
+
+@pytest.mark.parametrize("modules", [1, 3])
+def test_the_solids_own_mesh_is_what_a_slicer_reads(modules):
+    """The build's short cut (``read_back``: the bytes hold the solid's triangles,
+    its vertices distinct at float32) gives the mesh, verdict and volume that
+    reading the bytes and handing them to manifold3d again gives."""
+    b = build(default_params(modules=modules))
+    for k, s in b.solids.items():
+        data = stl_bytes(s)
+        same = read_back(data, s)
+        assert same is not None
+        v, t = read_stl(data)
+        status, volume = mesh_status(v, t)
+        assert len(same[0]) == len(v) and np.array_equal(_corner_rows(*same), _corner_rows(v, t))
+        assert status == s.manifold.status().name == "NoError"
+        assert signed_volume(*same) == pytest.approx(volume, rel=1e-12)
+
+
+def test_vertices_that_meet_at_float32_are_read_from_the_bytes(one):
+    """Two vertices 1e-9 mm apart are one vertex in the file: the short cut refuses,
+    and the read-back mesh (one vertex fewer) is what the checks see."""
+    b, _ = one
+    s = b.solids["nylon"]
+    v = s.vertices.copy()
+    t = s.triangles.copy()
+    v = np.vstack([v, v[t[0, 0]] + (0, 1e-9, 0)])  # y = 34.45 mm: 1e-9 is below its float32 step
+    t[0, 0] = len(v) - 1  # one corner moved to the near twin: the float64 mesh opens there
+    twin = replace(s, vertices=v, triangles=t)
+    data = stl_bytes(twin)
+    assert read_back(data, twin) is None
+    assert len(read_stl(data)[0]) == len(s.vertices)  # merged back: the slicer sees the closed mesh
+    assert read_back(data, s) is not None  # they are the solid's own bytes
 
 
 @pytest.mark.parametrize("overrides,check,where", [

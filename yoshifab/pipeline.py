@@ -20,7 +20,7 @@ from .bounds import check_design
 from .checks import Finding, Severity
 from .export.report import report_bytes
 from .export.fold import fold_bytes
-from .export.stl import read_stl, stl_bytes
+from .export.stl import read_back, read_stl, signed_volume, stl_bytes
 from .export.svg import svg_bytes
 from .export.threemf import threemf_bytes
 from .export.write import stale_outputs, write_files
@@ -251,8 +251,7 @@ def validate(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], st
     findings: list[Finding] = []
     volumes = {}
     for k, data in stl.items():
-        verts, tris = read_stl(data)
-        status, volumes[k] = mesh_status(verts, tris)
+        verts, tris, status, volumes[k] = _read_back(data, solids.get(k))
         findings += checks.is_closed_mesh(k, verts, tris, status, volumes[k])
     layers = reg.layers(p)
     planned = {k: sum(region.area * (z1 - z0) for z0, z1, region in v) for k, v in layers.items()}
@@ -262,6 +261,20 @@ def validate(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], st
     levels = [z for v in layers.values() for z0, z1, _ in v for z in (z0, z1)]
     findings += checks.no_overlap(overlap_volume(solids["tpu"], solids["nylon"], levels))
     return findings + plan_findings(p, reg, widths), volumes
+
+
+def _read_back(data: bytes, solid: Solid | None):
+    """A solid's STL bytes as a slicer reads them: the mesh, manifold3d's verdict
+    on it and its volume. When the bytes hold the solid's own mesh
+    (``stl.read_back``), the verdict is the one manifold3d gave the solid when it
+    was built (the same triangles on the same vertices) and the volume is the
+    float32 mesh's; otherwise the bytes are read and handed to manifold3d again."""
+    same = None if solid is None or solid.manifold is None else read_back(data, solid)
+    if same is not None:
+        verts, tris = same
+        return verts, tris, solid.manifold.status().name, signed_volume(verts, tris)
+    verts, tris = read_stl(data)
+    return (verts, tris, *mesh_status(verts, tris))
 
 
 def plan_findings(p: Params, reg: Regions, widths: dict | None = None) -> list[Finding]:
