@@ -6,7 +6,7 @@ import trimesh
 
 from sections import section
 
-from yoshifab import build, default_params, write
+from yoshifab import build, default_params, tol, write
 
 
 @pytest.fixture(scope="module")
@@ -49,6 +49,50 @@ def test_bodies_touch_but_do_not_overlap(default_build):
     tpu_low = default_build.solids["tpu"].manifold.slice(p.t3_mm + p.t1_mm + 1e-4).area()
     nylon_top = default_build.solids["nylon"].manifold.slice(p.t3_mm + p.t1_mm - 1e-4).area()
     assert tpu_low > nylon_top > 0
+
+
+def _levels(b):
+    layers = b.regions.layers(b.params)
+    return [z for v in layers.values() for z0, z1, _ in v for z in (z0, z1)]
+
+
+def _sunk(s, dz=0.3):
+    from dataclasses import replace
+
+    parts = tuple((_sunk(p, dz), y) for p, y in s.parts)
+    return replace(s, vertices=s.vertices - (0, 0, dz), manifold=s.manifold.translate((0.0, 0.0, -dz)), parts=parts)
+
+
+@pytest.mark.parametrize("which", ["sheet", "segment"])
+def test_joined_solids_overlap_as_their_parts_do(which):
+    """The overlap check measures joined solids on their module parts: the same
+    figure as slicing the whole solids, touching or sunk into each other."""
+    from yoshifab import build_boom
+    from yoshifab.bodies import _overlap, overlap_volume
+
+    b = build(default_params(modules=4)) if which == "sheet" else build_boom(default_params(modules=28)).segments[1]
+    tpu, nylon = b.solids["tpu"], b.solids["nylon"]
+    assert len(tpu.parts) == len(nylon.parts) == b.regions.sheet.count > 1
+    levels = _levels(b)
+    for ny in (nylon, _sunk(nylon)):
+        whole = _overlap(tpu.manifold, ny.manifold, tpu.bounds, ny.bounds, levels)
+        # to well inside the check's allowance (slicing the whole solids finds ~1e-5 mm^3 of
+        # round-off where a segment's faces touch; its parts, 0)
+        assert overlap_volume(tpu, ny, levels) == pytest.approx(whole, abs=tol.OVERLAP_EPS_MM3 / 10)
+    assert whole > 100 * len(nylon.parts)  # mm^3: sunk 0.3 mm into the base, every module
+
+
+def test_parts_that_do_not_hold_the_solid_are_not_trusted():
+    """A joined solid whose parts lost one is measured whole (and the sunk nylon found)."""
+    from dataclasses import replace
+
+    from yoshifab.bodies import overlap_volume
+
+    b = build(default_params(modules=3))
+    tpu, nylon = b.solids["tpu"], _sunk(b.solids["nylon"])
+    short = replace(nylon, parts=nylon.parts[:1])  # the sunk solid, but parts of one module only
+    full = overlap_volume(tpu, nylon, _levels(b))
+    assert overlap_volume(tpu, short, _levels(b)) == pytest.approx(full, rel=1e-9) and full > 300
 
 
 @pytest.mark.parametrize("overrides", [{}, {"n": 4, "beta_deg": 40.0}, {"modules": 5, "length_mm": 30.0}])

@@ -30,6 +30,7 @@ is the one place that knows.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import manifold3d as m3d
@@ -49,6 +50,8 @@ class Solid:
         vertices: (V, 3) float64.
         triangles: (T, 3) int, counter-clockwise seen from outside.
         volume: enclosed volume, mm^3, as manifold3d computed it.
+        parts: a joined solid's module solids and how far along y each was
+            moved (mm), base first; empty for a solid made in one piece.
     """
 
     material: str
@@ -56,6 +59,7 @@ class Solid:
     triangles: np.ndarray
     volume: float
     manifold: m3d.Manifold
+    parts: tuple[tuple["Solid", float], ...] = ()
 
     @property
     def bounds(self) -> np.ndarray:
@@ -177,7 +181,8 @@ def joined_solid(material: str, pieces) -> Solid:
     body, status = to_manifold(verts, tris)
     if body is None or body.is_empty():
         raise GeometryError(f"{material}: {len(pieces)} module copies do not join ({status.name})")
-    return Solid(material, verts, tris.astype(np.int64), float(body.volume()), body)
+    parts = tuple((s, off / tol.GRID_SCALE) for s, off in pieces)
+    return Solid(material, verts, tris.astype(np.int64), float(body.volume()), body, parts)
 
 
 def mesh_status(vertices: np.ndarray, triangles: np.ndarray) -> tuple[str, float]:
@@ -215,16 +220,49 @@ def overlap_volume(a: Solid, b: Solid, levels) -> float:
     layer's mid-height times its thickness. (A 3-D intersection is not used:
     on solids that touch along coplanar faces manifold3d's symbolic
     perturbation may count whole touching prisms as shared.)
+
+    Two joined solids are measured on their parts: the module solids of one
+    material only touch one another (the joined solid is closed and holds
+    their volumes), so what the two share is the sum of what each pair of
+    parts shares, and only parts whose boxes overlap can share any. Each
+    distinct pair (the same two module meshes the same distance apart) is
+    measured once: a sheet of copies costs what one module costs.
     """
+    if not (_joined_whole(a) and _joined_whole(b)):
+        return _overlap(a.manifold, b.manifold, a.bounds, b.bounds, levels)
+    box = {id(p): p.bounds for p, _ in (*a.parts, *b.parts)}
+    ya = np.array([y for _, y in a.parts])
+    yb = np.array([y for _, y in b.parts])
+    lo_a, hi_a = (np.array([box[id(p)][k] for p, _ in a.parts]) + np.c_[0 * ya, ya, 0 * ya] for k in (0, 1))
+    lo_b, hi_b = (np.array([box[id(p)][k] for p, _ in b.parts]) + np.c_[0 * yb, yb, 0 * yb] for k in (0, 1))
+    meet = (np.minimum(hi_a[:, None], hi_b[None]) > np.maximum(lo_a[:, None], lo_b[None])).all(axis=2)
+    pairs: dict = {}
+    for i, j in zip(*np.nonzero(meet)):
+        (pa, _), (pb, _) = a.parts[i], b.parts[j]
+        key = (id(pa), id(pb), float(yb[j] - ya[i]))
+        pairs[key] = (pa, pb, pairs[key][2] + 1 if key in pairs else 1)
+    total = 0.0
+    for (_, _, dy), (pa, pb, count) in pairs.items():
+        moved = pb.manifold.translate((0.0, dy, 0.0))
+        total += count * _overlap(pa.manifold, moved, box[id(pa)], box[id(pb)] + (0, dy, 0), levels)
+    return float(total)
+
+
+def _joined_whole(s: Solid) -> bool:
+    """A joined solid whose parts hold its volume (none lost, none doubled)."""
+    return bool(s.parts) and math.isclose(sum(p.volume for p, _ in s.parts), s.volume, rel_tol=1e-9)
+
+
+def _overlap(a: m3d.Manifold, b: m3d.Manifold, box_a: np.ndarray, box_b: np.ndarray, levels) -> float:
     z = sorted(set(levels))
-    lo = max(a.bounds[0][2], b.bounds[0][2])  # only where both have material can they share any
-    hi = min(a.bounds[1][2], b.bounds[1][2])
+    lo = max(box_a[0][2], box_b[0][2])  # only where both have material can they share any
+    hi = min(box_a[1][2], box_b[1][2])
     total = 0.0
     for z0, z1 in zip(z, z[1:]):
         mid = (z0 + z1) / 2
         if not lo < mid < hi:
             continue
-        total += (a.manifold.slice(mid) ^ b.manifold.slice(mid)).area() * (z1 - z0)
+        total += (a.slice(mid) ^ b.slice(mid)).area() * (z1 - z0)
     return float(total)
 
 
