@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from yoshifab import build, default_params
-from yoshifab.export.threemf import FLAVORS, threemf_bytes
+from yoshifab.export.threemf import FLAVORS, _triangles_xml, _vertices_xml, threemf_bytes, threemf_set
 from yoshifab.kinematics.folded import folded_positions
 
 
@@ -164,3 +164,29 @@ def test_fold_file(overrides):
     l2 = np.linalg.norm(xy[ev[:, 1]] - xy[ev[:, 0]], axis=1)
     l3 = np.linalg.norm(p3[ev[:, 1]] - p3[ev[:, 0]], axis=1)
     assert np.allclose(l2, l3, rtol=1e-6)
+
+
+def test_xml_numbers_are_the_values_to_half_their_last_digit():
+    """The 3MF's numbers are formatted as arrays: each coordinate is its value to
+    half a micron (as %.6f), no -0; indices are exactly %d."""
+    import re
+
+    rng = np.random.default_rng(7)
+    v = np.concatenate([rng.uniform(-4000, 4000, (3000, 3)), rng.uniform(-1, 1, (1000, 3)) * 1e-6,
+                        rng.integers(-9, 9, (100, 3)).astype(float), [[0.0, -0.0, 999_999.9999996]]])
+    text = _vertices_xml(v).decode()
+    numbers = re.findall(r'[xyz]="([^"]*)"', text)
+    assert len(numbers) == v.size and text.count("<vertex ") == len(v)
+    assert all(re.fullmatch(r"-?(0|[1-9][0-9]*)\.[0-9]{6}", n) for n in numbers)
+    assert "-0.000000" not in numbers
+    back = np.array(numbers, float).reshape(v.shape)
+    assert np.abs(back - v).max() <= 5e-7 + 1e-9
+    same = np.mean([n == f"{x:.6f}" for n, x in zip(numbers, v.ravel()) if abs(x) >= 5e-7])
+    assert same > 0.999  # all but values within a rounding of a tie
+    t = rng.integers(0, 10**7, (5000, 3))
+    assert _triangles_xml(t, 1).decode() == "".join(
+        f'<triangle v1="{a}" v2="{b}" v3="{c}" pid="1" p1="1"/>' for a, b, c in t)
+
+
+def test_the_flavours_made_side_by_side_are_the_flavours_made_one_by_one(default_build):
+    assert threemf_set(default_build, list(FLAVORS)) == [threemf_bytes(default_build, f) for f in FLAVORS]

@@ -22,7 +22,7 @@ from .export.report import report_bytes
 from .export.fold import fold_bytes
 from .export.stl import read_back, read_stl, signed_volume, stl_bytes
 from .export.svg import svg_bytes
-from .export.threemf import threemf_bytes
+from .export.threemf import threemf_set
 from .export.write import stale_outputs, write_files
 from .kinematics import folded_state
 from .kinematics.clearance import clearance
@@ -231,8 +231,8 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
     draft = Build(p, name, pat, reg, solids, {}, tuple(findings), report, turned)
     if not draft.ok:  # nothing but the report will be written
         return replace(draft, report={**report, "timings_s": clock.timings})
-    text: dict = {}  # the vertex XML, formatted once for both flavours
-    files = {f: threemf_bytes(draft, fl, text) for f, fl in threemf_names(name, flavor).items()}
+    names = threemf_names(name, flavor)
+    files = dict(zip(names, threemf_set(draft, list(names.values()))))
     files.update(stl)
     clock.lap("3mf")
     if patterns:

@@ -25,6 +25,7 @@ from __future__ import annotations
 import io
 import json
 import zipfile
+from concurrent.futures import ThreadPoolExecutor
 from html import escape as _html_escape
 
 import numpy as np
@@ -58,24 +59,90 @@ def _rgba(hex_rgb: str) -> str:
     return hex_rgb.upper() + "FF" if len(hex_rgb) == 7 else hex_rgb.upper()
 
 
-def _rows(fmt: str, values: np.ndarray) -> str:
-    """``fmt`` filled from each row of ``values``; one %-format of the whole
-    array, twice as fast as formatting row by row."""
-    return (fmt * len(values)) % tuple(values.ravel().tolist())
+def _words(text: str) -> np.ndarray:
+    """Text as 4-byte words, the last padded with NULs."""
+    data = text.encode()
+    return np.frombuffer(data + b"\0" * (-len(data) % 4), np.uint32)
 
 
-def _vertices_xml(vertices: np.ndarray) -> str:
-    return _rows('<vertex x="%.6f" y="%.6f" z="%.6f"/>', vertices)
+#: The 4-byte words numbers are written from (NUL: no character): 0-999 the
+#: digits of k then NULs, 1000-1999 k with leading zeros, then no character,
+#: a minus and a point.
+_TABLE = np.concatenate([_words("".join(f"{k:<4d}".replace(" ", "\0") for k in range(1000))),
+                         _words("".join(f"{k:03d}\0" for k in range(1000))), _words("\0\0\0\0-\0\0\0.\0\0\0")])
+_NUL, _MINUS, _POINT = 2000, 2001, 2002
 
 
-def _triangles_xml(triangles: np.ndarray, material: int | None = None) -> str:
+def _integer_rows(x: np.ndarray) -> list[np.ndarray]:
+    """Non-negative integers below 10^9 as three words of :data:`_TABLE` each."""
+    x = x.astype(np.int32)
+    high, mid, low = x // 1_000_000, x // 1000 % 1000, x % 1000
+    big, over = x >= 1_000_000, x >= 1000
+    return [np.where(big, high, _NUL), np.where(big, 1000 + mid, np.where(over, mid, _NUL)),
+            np.where(over, 1000 + low, low)]
+
+
+def _number_rows(values: np.ndarray, decimals: int) -> list[np.ndarray | int]:
+    """Each value as words of :data:`_TABLE`: fixed-point text with ``decimals``
+    (0 or 6) digits after the point. The digits are those of
+    ``rint(|value| * 10^decimals)``: a value is written to half a unit of its
+    last digit, as ``%.6f`` writes it (but for a value within a float's
+    rounding of a tie, which may round either way), and never as ``-0``."""
+    if decimals == 0:
+        if len(values) and (values.min() < 0 or values.max() >= 1_000_000_000):
+            raise ValueError("integers from 0 to 10^9 are written")
+        return _integer_rows(values)
+    if decimals != 6:
+        raise ValueError("decimals: 0 or 6")
+    scaled = np.rint(np.abs(values) * 1e6)
+    if len(values) and scaled.max() >= 1e15:
+        raise ValueError("a coordinate beyond 10^9 mm")
+    scaled = scaled.astype(np.int64)
+    whole = scaled // 1_000_000
+    frac = (scaled - whole * 1_000_000).astype(np.int32)
+    minus = np.where((values < 0) & (scaled != 0), _MINUS, _NUL)
+    return [minus, *_integer_rows(whole), _POINT, 1000 + frac // 1000, 1000 + frac % 1000]
+
+
+def _rows(template: str, values: np.ndarray, decimals: int) -> bytes:
+    """``template`` (its fields ``{}``) filled from each row of ``values``, all
+    rows at once: every row's characters gathered from one table of 4-byte
+    words (the numbers' digits, the template's text), the NULs dropped."""
+    consts = template.split("{}")
+    if len(consts) != values.shape[1] + 1:
+        raise ValueError(f"template {template!r} has not {values.shape[1]} fields")
+    table, columns = [_TABLE], []
+    start = len(_TABLE)
+    for k, const in enumerate(consts):
+        words = _words(const)
+        table.append(words)
+        columns += range(start, start + len(words))
+        start += len(words)
+        if k < values.shape[1]:
+            columns += _number_rows(values[:, k], decimals)
+    index = np.empty((len(values), len(columns)), np.uint16)  # the table has < 2^16 words
+    for j, column in enumerate(columns):
+        index[:, j] = column
+    return np.concatenate(table).take(index).tobytes().translate(None, b"\0")
+
+
+def _vertices_xml(vertices: np.ndarray) -> bytes:
+    return _rows('<vertex x="{}" y="{}" z="{}"/>', vertices, 6)
+
+
+def _triangles_xml(triangles: np.ndarray, material: int | None = None) -> bytes:
     """Triangles; ``material`` sets each one's base-material index."""
     if material is None:
-        return _rows('<triangle v1="%d" v2="%d" v3="%d"/>', triangles)
-    return _rows(f'<triangle v1="%d" v2="%d" v3="%d" pid="1" p1="{material}"/>', triangles)
+        return _rows('<triangle v1="{}" v2="{}" v3="{}"/>', triangles, 0)
+    return _rows(f'<triangle v1="{{}}" v2="{{}}" v3="{{}}" pid="1" p1="{material}"/>', triangles, 0)
 
 
-def _zip(files: dict[str, str]) -> bytes:
+def _join(*parts: str | bytes) -> bytes:
+    """Text and bytes (UTF-8) joined as bytes."""
+    return b"".join(p.encode() if isinstance(p, str) else p for p in parts)
+
+
+def _zip(files: dict[str, str | bytes]) -> bytes:
     buf = io.BytesIO()
     # Deflate level 1: four times faster than the default for 1.3x the size.
     with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as z:
@@ -83,7 +150,7 @@ def _zip(files: dict[str, str]) -> bytes:
             info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
             info.compress_type = zipfile.ZIP_DEFLATED
             info.external_attr = 0o644 << 16
-            z.writestr(info, text.encode(), compresslevel=1)
+            z.writestr(info, text.encode() if isinstance(text, str) else text, compresslevel=1)
     return buf.getvalue()
 
 
@@ -131,13 +198,13 @@ def threemf_bytes(build, flavor: str = "prusa", text: dict | None = None) -> byt
             tri_xml.append(_triangles_xml(tris, k))
             ranges.append((first, first + len(tris) - 1))
             first += len(tris)
-        v = "".join(vertices_xml(s) for _, s, _ in parts)
-        obj = (f'<object id="2" type="model" name={quoteattr(build.name)} pid="1" pindex="0">'
-               f'<mesh><vertices>{v}</vertices><triangles>{"".join(tri_xml)}</triangles></mesh></object>')
-        model = (f'<?xml version="1.0" encoding="UTF-8"?>\n<model unit="millimeter" xml:lang="en-US" {ns} '
-                 f'xmlns:slic3rpe="{_SLIC3R}"><metadata name="slic3rpe:Version3mf">1</metadata>{meta_xml}'
-                 f'<resources>{resources}{obj}</resources><build><item objectid="2" transform="{place}"/>'
-                 f"</build></model>\n")
+        model = _join(f'<?xml version="1.0" encoding="UTF-8"?>\n<model unit="millimeter" xml:lang="en-US" {ns} '
+                      f'xmlns:slic3rpe="{_SLIC3R}"><metadata name="slic3rpe:Version3mf">1</metadata>{meta_xml}'
+                      f'<resources>{resources}'
+                      f'<object id="2" type="model" name={quoteattr(build.name)} pid="1" pindex="0"><mesh><vertices>',
+                      *(vertices_xml(s) for _, s, _ in parts), "</vertices><triangles>", *tri_xml,
+                      f'</triangles></mesh></object></resources><build><item objectid="2" transform="{place}"/>'
+                      "</build></model>\n")
         vols = "".join(
             f'  <volume firstid="{a}" lastid="{b}">\n'
             f'   <metadata type="volume" key="name" value={quoteattr(f"{key} ({m.name})")}/>\n'
@@ -158,16 +225,16 @@ def threemf_bytes(build, flavor: str = "prusa", text: dict | None = None) -> byt
             if flavor == "cura":
                 extra = (f'<metadatagroup><metadata name="cura:extruder_nr" preserve="true" type="xs:string">'
                          f"{m.extruder - 1}</metadata></metadatagroup>")
-            objs.append(f'<object id="{k + 2}" type="model" name={quoteattr(f"{key} ({m.name})")} pid="1" pindex="{k}">'
-                        f"{extra}<mesh><vertices>{vertices_xml(s)}</vertices><triangles>"
-                        f"{_triangles_xml(s.triangles)}</triangles></mesh></object>")
+            objs += [f'<object id="{k + 2}" type="model" name={quoteattr(f"{key} ({m.name})")} pid="1" pindex="{k}">'
+                     f"{extra}<mesh><vertices>", vertices_xml(s), "</vertices><triangles>",
+                     _triangles_xml(s.triangles), "</triangles></mesh></object>"]
         comps = "".join(f'<component objectid="{k + 2}"/>' for k in range(len(parts)))
         objs.append(f'<object id="4" type="model" name={quoteattr(build.name)}><components>{comps}</components></object>')
         extra_ns = f'xmlns:cura="{_CURA}"' if flavor == "cura" else f'xmlns:BambuStudio="{_BAMBU}"'
         bambu_meta = '<metadata name="BambuStudio:3mfVersion">1</metadata>' if flavor == "bambu" else ""
-        model = (f'<?xml version="1.0" encoding="UTF-8"?>\n<model unit="millimeter" xml:lang="en-US" {ns} {extra_ns}>'
-                 f'{bambu_meta}{meta_xml}<resources>{resources}{"".join(objs)}</resources>'
-                 f'<build><item objectid="4" transform="{place}"/></build></model>\n')
+        model = _join(f'<?xml version="1.0" encoding="UTF-8"?>\n<model unit="millimeter" xml:lang="en-US" {ns} {extra_ns}>'
+                      f'{bambu_meta}{meta_xml}<resources>{resources}', *objs,
+                      f'</resources><build><item objectid="4" transform="{place}"/></build></model>\n')
         if flavor == "bambu":
             part_xml = "".join(
                 f'  <part id="{k + 2}" subtype="normal_part">\n'
@@ -180,6 +247,17 @@ def threemf_bytes(build, flavor: str = "prusa", text: dict | None = None) -> byt
                 f'  <metadata key="extruder" value="{parts[0][2].extruder}"/>\n{part_xml} </object>\n</config>\n')
     files["3D/3dmodel.model"] = model
     return _zip(dict(sorted(files.items(), key=lambda kv: kv[0] != "[Content_Types].xml")))
+
+
+def threemf_set(build, flavors) -> list[bytes]:
+    """One build's 3MF in each of ``flavors``: its vertices formatted once, the
+    flavours made side by side (deflate and numpy's formatting release the GIL,
+    so two cores share the work; the bytes are the same as one by one)."""
+    text = {id(s): (s, _vertices_xml(s.vertices)) for s in build.solids.values()}
+    if len(flavors) == 1:
+        return [threemf_bytes(build, flavors[0], text)]
+    with ThreadPoolExecutor(len(flavors)) as pool:
+        return list(pool.map(lambda flavor: threemf_bytes(build, flavor, text), flavors))
 
 
 def _placement(printer, lo, hi, turned: bool) -> str:
