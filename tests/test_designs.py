@@ -191,3 +191,20 @@ def test_report_agrees_with_files(design):
     assert d["mass_g"]["nylon"] == pytest.approx(nylon.volume * p.nylon.density_g_cm3 / 1000, rel=1e-9)
     assert b.report["verdict"] in ("pass", "info", "warn")
     assert all(f["severity"] != "fail" for f in b.report["findings"])
+
+
+def test_holes_made_together_are_the_holes_made_one_by_one():
+    """``circles`` (one shapely call per hole size) gives ``circle``'s coordinates, and
+    rounding them to the grid is what set_precision does to them, on 20 000 holes
+    across a metre-scale sheet."""
+    from yoshifab import tol
+    from yoshifab.regions import _SCALE, circle, circles
+
+    rng = np.random.default_rng(3)
+    sites = np.c_[rng.uniform(-3000, 3000, (20000, 2)), rng.choice([0.3, 0.8, 1.5, 2.5], 20000)]
+    holes = circles(sites, 0.005)
+    assert all(np.array_equal(shapely.get_coordinates(h), shapely.get_coordinates(circle(x, y, d, 0.005)))
+               for h, (x, y, d) in zip(holes[:500], sites[:500]))
+    exact = shapely.normalize(shapely.set_precision(holes, tol.GRID_MM))
+    rounded = shapely.normalize(shapely.transform(holes, lambda c: np.round(c * _SCALE) / _SCALE))
+    assert shapely.equals_exact(exact, rounded, 0).all()

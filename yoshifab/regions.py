@@ -167,6 +167,18 @@ def circle(x: float, y: float, diameter: float, chord_tol: float) -> Polygon:
     return Polygon(np.c_[x + r * np.cos(a), y + r * np.sin(a)])
 
 
+def circles(sites: np.ndarray, chord_tol: float) -> np.ndarray:
+    """:func:`circle` at each ``(x, y, diameter)`` row of ``sites``, as an array
+    of polygons made together (the same coordinates, one shapely call per size)."""
+    sites = np.asarray(sites, float).reshape(-1, 3)
+    out = np.empty(len(sites), dtype=object)
+    for d in np.unique(sites[:, 2]):
+        unit = np.asarray(circle(0.0, 0.0, d, chord_tol).exterior.coords)[:-1]  # r cos(a), r sin(a)
+        rows = np.flatnonzero(sites[:, 2] == d)
+        out[rows] = shapely.polygons(sites[rows, None, :2] + unit)
+    return out
+
+
 def segments_for(diameter: float, chord_tol: float) -> int:
     """How many sides :func:`circle` gives a hole (for reports and benchmarks)."""
     return len(circle(0, 0, diameter, chord_tol).exterior.coords) - 1
@@ -191,7 +203,7 @@ def _tile(p: Params, pat: Pattern) -> dict[str, shapely.Geometry]:
 
     walls = shapely.union_all(facet_walls(p, pat))
 
-    holes = [circle(x, y, d, p.chord_tol_mm) for x, y, d in np.vstack([pat.holes, pat.edge_holes])]
+    holes = list(circles(np.vstack([pat.holes, pat.edge_holes]), p.chord_tol_mm))
     hole_union = shapely.union_all(holes)
 
     # Nylon: regular facets whole; each seam facet whole right of the seam and,
@@ -283,7 +295,7 @@ def plan(p: Params, pat: Pattern, module: Pattern, sheet: Sheet | None = None, t
     dy = 2 * pat.pitch
     stacked = {k: _stack(tile[k], dy, p.modules) for k in ("walls_full", "walls", "nylon", "overhang", "cover", "top")}
     sites = np.vstack([pat.holes, pat.edge_holes])
-    holes = tuple(circle(x, y, d, p.chord_tol_mm) for x, y, d in sites)
+    holes = tuple(circles(sites, p.chord_tol_mm))
     # The outline from the stacked tile too, so that points the walls and the
     # base share are computed once (copies computed apart may round apart).
     outline = _snap(shapely.union_all(shapely.get_parts(_stack(tile["outline"], dy, p.modules))))
@@ -338,7 +350,7 @@ def end_tile(p: Params, module: Pattern, tile: dict, lower: str, upper: str, lab
     cut = [module.holes]
     full, low, high = tile["outline"], shapely.Polygon(), shapely.Polygon()
     # The lap with its half notches, cut once: the female's ply, and shifted the male's.
-    notches = shapely.union_all([circle(x, y, d, p.chord_tol_mm) for x, y, d in notch["lower"]])
+    notches = shapely.union_all(circles(notch["lower"], p.chord_tol_mm))
     lap_raw = _band(tile["outline"], 0.0, p.joint_lap_mm)
     lap = _snap(shapely.difference(lap_raw, notches))
     raw = []  # the laps before their notches, for the outline
@@ -357,7 +369,7 @@ def end_tile(p: Params, module: Pattern, tile: dict, lower: str, upper: str, lab
         low = shift_steps(lap, step)
         raw.append(shift_steps(lap_raw, step))
     sites = np.vstack(cut)
-    hole_union = shapely.union_all([circle(x, y, d, p.chord_tol_mm) for x, y, d in sites])
+    hole_union = shapely.union_all(circles(sites, p.chord_tol_mm))
     out = dict(tile)
     outline = _snap(shapely.union_all([full, *raw]))
     full = _snap(shapely.difference(full, hole_union))
@@ -441,7 +453,7 @@ def _sheet_plan(p: Params, pat: Pattern, module: Pattern, tile: dict, sheet: She
     label = whole("label")
     top_label = shapely.multipolygons([shift_steps(g, off) for v, off in pieces
                                        for g in shapely.get_parts(v.get("top_label") or v["top"])])
-    holes = np.array([circle(x, y, d, p.chord_tol_mm) for x, y, d in sites])
+    holes = circles(sites, p.chord_tol_mm)
     cuts = shapely.intersects(holes, outline)  # the sites whose holes cut this sheet
     sites, holes = sites[cuts], holes[cuts]
     return Regions(
@@ -459,7 +471,9 @@ def _base(outline: shapely.Geometry, holes: tuple[Polygon, ...], interior: int) 
     """The outline less the holes: interior holes become rings directly when
     they lie properly inside and apart (an overlay of thousands of holes is
     the slow way to the same polygon); the edge notches are cut."""
-    inner = shapely.set_precision(np.asarray(holes[:interior]), tol.GRID_MM)  # each small: cheap
+    # On the grid as set_precision puts them, without its overlay per hole (17 ms
+    # for 438 holes): a convex polygon's points are far apart next to the grid.
+    inner = shapely.transform(np.asarray(holes[:interior]), lambda c: np.round(c * _SCALE) / _SCALE)
     notches = list(holes[interior:])
     shell = _snap(outline.difference(shapely.union_all(notches))) if notches else outline
     if shell.geom_type == "Polygon" and not shell.interiors:
