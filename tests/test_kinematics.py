@@ -135,6 +135,37 @@ def test_every_facet_keeps_its_edges_in_every_state(beta):
         assert np.allclose(top, base_of_next(beta, s, L), atol=1e-9)
 
 
+@pytest.mark.parametrize("beta", [G, 33.0, 50.0])
+def test_states_solved_together_are_each_solved_alone(beta):
+    """The rigid module's eight states are one batched iteration, each state stopping
+    where its own residual does: a state alone takes the very same steps."""
+    from yoshifab.kinematics.module import _solve
+
+    together = _solve(beta, STATES)
+    for s in STATES:
+        assert np.array_equal(_solve(beta, (s,))[s], together[s]), s
+
+
+def test_below_the_bound_every_state_says_why():
+    """Below the Golden Ratio bound Table 1 has no pop-out states: asking for any
+    state of the module is the bound's message (every time, not a cached one)."""
+    below = G - 1e-3
+    depth = set()
+    for s in (*STATES, "001"):
+        with pytest.raises(ValueError, match="Golden Ratio bound") as info:
+            module_nodes(below, s)
+        depth.add(len(_frames(info.value)))
+    assert len(depth) == 1  # a fresh error each time, not one whose traceback grows
+
+
+def _frames(exc):
+    out, tb = [], exc.__traceback__
+    while tb is not None:
+        out.append(tb)
+        tb = tb.tb_next
+    return out
+
+
 def base_of_next(beta, state, L):
     from yoshifab.kinematics.table1 import base_triangle
 

@@ -20,7 +20,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import GeometryError
-from .table1 import base_triangle, check_states, state_transform
+from .table1 import STATES, base_triangle, check_states, state_transform
 
 #: Facets of a module as vertex indices into [B0 B1 B2 M0 M1 M2 T0 T1 T2].
 _B, _M, _T = (0, 1, 2), (3, 4, 5), (6, 7, 8)
@@ -41,56 +41,108 @@ def facets(state: str) -> list[tuple[int, int, int]]:
     return out
 
 
-def _residual(m: np.ndarray, base, top, leg, w, state):
-    r, jac = [], []
-    for k in range(3):
-        for p in (base[k], base[(k + 1) % 3], top[k], top[(k + 1) % 3]):
-            d = m[k] - p
-            n = np.linalg.norm(d)
-            r.append(n - leg)
-            row = np.zeros(9)
-            row[3 * k:3 * k + 3] = d / n
-            jac.append(row)
-    for j in range(3):
-        a, b = (j - 1) % 3, j
-        row = np.zeros(9)
-        if state[j] == "1":
-            r.append(np.linalg.norm(base[j] - top[j]) - 2 * w)  # fixed by the top's placement
-        else:
-            d = m[a] - m[b]
-            n = np.linalg.norm(d)
-            r.append(n - 1.0)
-            row[3 * a:3 * a + 3] = d / n
-            row[3 * b:3 * b + 3] = -d / n
-        jac.append(row)
-    return np.array(r), np.array(jac)
+#: Each mid vertex's four legs: (mid vertex k, which of base[k], base[k+1], top[k], top[k+1]).
+_LEG_MID = np.repeat(np.arange(3), 4)
+_LEG_BASE = np.array([[k, (k + 1) % 3] for k in range(3)])
 
 
-@lru_cache(maxsize=512)
-def _unit_nodes(beta_deg: float, state: str) -> np.ndarray:
+def _residuals(m: np.ndarray, ends: np.ndarray, popped: np.ndarray, fixed: np.ndarray, leg: float):
+    """The 15 length residuals of each of S modules and their Jacobians.
+
+    Args:
+        m: (S, 3, 3) mid vertices.
+        ends: (S, 12, 3) each leg's far end (a base or top vertex).
+        popped: (S, 3) rhombus j popped (its length is the top's, fixed).
+        fixed: (S, 3) a popped rhombus's residual, |B_j T_j| - 2 w.
+    """
+    d = m[:, _LEG_MID] - ends
+    n = np.sqrt(np.einsum("sij,sij->si", d, d))
+    jac = np.zeros((len(m), 15, 3, 3))
+    jac[:, np.arange(12), _LEG_MID] = d / n[..., None]
+    a, b = (np.arange(3) - 1) % 3, np.arange(3)
+    e = m[:, a] - m[:, b]  # the horizontal diagonal M_(j-1) M_j of each rhombus
+    en = np.sqrt(np.einsum("sij,sij->si", e, e))
+    unit = np.where(popped[..., None], 0.0, e / en[..., None])
+    jac[:, 12 + b, a] = unit
+    jac[:, 12 + b, b] = -unit
+    r = np.concatenate([n - leg, np.where(popped, fixed, en - 1.0)], axis=1)
+    return r, jac.reshape(len(m), 15, 9)
+
+
+def _solve(beta_deg: float, states: tuple[str, ...]) -> dict[str, np.ndarray | Exception]:
+    """Every vertex of a unit module in each of ``states``, solved together: a
+    Gauss-Newton iteration on the 15 lengths from a few starting guesses, each
+    state stopping where its residual does (~1e-15; where two facets of a state
+    lie flat the root is double, the iteration converges linearly and the
+    vertices are good to ~1e-8). A state whose module does not close (or that
+    does not exist at this beta) maps to the error it raises."""
     beta = math.radians(beta_deg)
     leg, w = 1 / (2 * math.cos(beta)), math.tan(beta) / 2
     base = base_triangle(1.0)
-    tr = state_transform(beta_deg, state, 1.0)
-    top = base @ tr[:3, :3].T + tr[:3, 3]
+    out: dict = {}
+    tops = {}
+    for s in states:
+        try:
+            tr = state_transform(beta_deg, s, 1.0)
+        except ValueError as exc:
+            out[s] = exc
+            continue
+        tops[s] = (base @ tr[:3, :3].T + tr[:3, 3], tr[2, 3])
+    todo = list(tops)
+    ends = np.array([[p for k in range(3) for p in (base[k], base[(k + 1) % 3], tops[s][0][k], tops[s][0][(k + 1) % 3])]
+                     for s in todo]).reshape(len(todo), 12, 3)
+    popped = np.array([[c == "1" for c in s] for s in todo], bool).reshape(len(todo), 3)
+    fixed = np.array([[np.linalg.norm(base[j] - tops[s][0][j]) - 2 * w for j in range(3)] for s in todo]).reshape(-1, 3)
+    height = np.array([tops[s][1] for s in todo])
     ang = math.pi / 2 + math.pi / 3 + np.arange(3) * 2 * math.pi / 3  # between base vertices
     r0 = 1 / math.sqrt(3)
-    best = (math.inf, None)
+    best = np.full(len(todo), math.inf)
+    left = np.arange(len(todo))
     for scale in (1.0, 0.5, 0.8, 0.3, 1.2):
         for zf in (0.5, 1.0, -0.5, 0.25, 1.5):
-            m = np.column_stack([scale * r0 * np.cos(ang), scale * r0 * np.sin(ang), np.full(3, zf * tr[2, 3])])
+            if not len(left):
+                break
+            m = np.zeros((len(left), 3, 3))
+            m[:, :, 0], m[:, :, 1] = scale * r0 * np.cos(ang), scale * r0 * np.sin(ang)
+            m[:, :, 2] = zf * height[left, None]
+            going = np.ones(len(left), bool)
             for _ in range(60):
-                r, jac = _residual(m, base, top, leg, w, state)
-                if np.abs(r).max() < 1e-14:
+                r, jac = _residuals(m, ends[left], popped[left], fixed[left], leg)
+                going &= np.abs(r).max(axis=1) >= 1e-14
+                if not going.any():
                     break
-                m = m + np.linalg.lstsq(jac, -r, rcond=None)[0].reshape(3, 3)
-            res = float(np.abs(_residual(m, base, top, leg, w, state)[0]).max())
-            if res < best[0]:
-                best = (res, m)
-            if res < 1e-13:
-                return np.vstack([base, m, top])
-    raise GeometryError(f"state {state} at beta = {beta_deg} deg: no rigid module closes "
-                        f"(best residual {best[0]:.2e})")
+                step = np.linalg.pinv(jac[going], rcond=_RCOND) @ -r[going, :, None]
+                m[going] += step.reshape(-1, 3, 3)
+            res = np.abs(_residuals(m, ends[left], popped[left], fixed[left], leg)[0]).max(axis=1)
+            for i, k in enumerate(left):
+                if res[i] < best[k]:
+                    best[k] = res[i]
+                if res[i] < 1e-13:
+                    out[todo[k]] = np.vstack([base, m[i], tops[todo[k]][0]])
+            left = left[res >= 1e-13]
+    for k in left:
+        out[todo[k]] = GeometryError(f"state {todo[k]} at beta = {beta_deg} deg: no rigid module closes "
+                                     f"(best residual {best[k]:.2e})")
+    return out
+
+
+#: Singular values below this share of the largest are dropped from a step
+#: (as numpy's lstsq does by default: machine epsilon times the 15 rows).
+_RCOND = 15 * np.finfo(float).eps
+
+
+@lru_cache(maxsize=512)
+def _module_states(beta_deg: float) -> dict[str, np.ndarray | Exception]:
+    """All eight states of a module at this beta, solved together (a sweep and a
+    build's fold model ask for all of them)."""
+    return _solve(beta_deg, STATES)
+
+
+def _unit_nodes(beta_deg: float, state: str) -> np.ndarray:
+    nodes = _module_states(beta_deg)[state]
+    if isinstance(nodes, Exception):
+        raise type(nodes)(*nodes.args)  # a new one each time: a cached one's traceback would grow
+    return nodes
 
 
 def module_nodes(beta_deg: float, state: str, length: float = 1.0) -> np.ndarray:
