@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -215,6 +216,17 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
     name = name or design_name(p)
     stl = {f"{name}-{k}.stl": stl_bytes(s) for k, s in solids.items()}
     clock.lap("stl")
+    sheet_report = {} if reg.sheet.plain else {"sheet": {
+        "modules": reg.sheet.count, "ends": {"lower": reg.sheet.lower, "upper": reg.sheet.upper},
+        "turned_on_bed": turned}}
+    # The 3MF needs the solids and the parameters, not the checks' findings: it
+    # is made on another thread while the solids are checked (deflate and most
+    # of numpy release the GIL, so the two share the cores), and kept only if
+    # the checks pass. Its stage's time is what is left to wait for after them.
+    names = threemf_names(name, flavor)
+    unchecked = Build(p, name, pat, reg, solids, {}, (), {"yoshifab": __version__, "name": name,
+                                                         "params": _params_dict(p), **sheet_report}, turned)
+    threemf = _start(threemf_set, unchecked, list(names.values()))
     findings, volumes = validate(p, pat, reg, solids, {k: stl[f"{name}-{k}.stl"] for k in solids}, shared.widths)
     clock.lap("checks")
     report = {
@@ -224,15 +236,12 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
         "params": _params_dict(p),
         "derived": _derived(p, pat, reg, solids, volumes),
         "findings": [f.to_dict() for f in findings],
+        **sheet_report,
     }
-    if not reg.sheet.plain:
-        report["sheet"] = {"modules": reg.sheet.count, "ends": {"lower": reg.sheet.lower, "upper": reg.sheet.upper},
-                           "turned_on_bed": turned}
     draft = Build(p, name, pat, reg, solids, {}, tuple(findings), report, turned)
-    if not draft.ok:  # nothing but the report will be written
+    if not draft.ok:  # nothing but the report will be written (the 3MF's thread ends on its own)
         return replace(draft, report={**report, "timings_s": clock.timings})
-    names = threemf_names(name, flavor)
-    files = dict(zip(names, threemf_set(draft, list(names.values()))))
+    files = dict(zip(names, threemf.result()))
     files.update(stl)
     clock.lap("3mf")
     if patterns:
@@ -241,6 +250,15 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
         clock.lap("pattern")
     outputs = {"3mf": threemf_names(name, flavor), "files": sorted([*files, "report.json"])}
     return replace(draft, files=files, report={**report, "outputs": outputs, "timings_s": clock.timings})
+
+
+def _start(fn, *args) -> Future:
+    """``fn(*args)`` on a thread of its own; its future."""
+    pool = ThreadPoolExecutor(1)
+    try:
+        return pool.submit(fn, *args)
+    finally:
+        pool.shutdown(wait=False)  # the thread ends when the call does
 
 
 def validate(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], stl: dict[str, bytes],
