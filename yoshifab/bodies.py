@@ -221,31 +221,36 @@ def overlap_volume(a: Solid, b: Solid, levels) -> float:
     on solids that touch along coplanar faces manifold3d's symbolic
     perturbation may count whole touching prisms as shared.)
 
-    Two joined solids are measured on their parts: the module solids of one
-    material only touch one another (the joined solid is closed and holds
-    their volumes), so what the two share is the sum of what each pair of
-    parts shares, and only parts whose boxes overlap can share any. Each
+    Two joined solids are measured on their parts (the module solids they
+    were joined from): what the two share is at most the sum of what each
+    pair of parts shares, and equal to it when a material's parts only touch
+    one another, as copies a module apart do; so the sum never hides an
+    overlap. Only parts whose boxes overlap can share anything, and each
     distinct pair (the same two module meshes the same distance apart) is
     measured once: a sheet of copies costs what one module costs.
     """
     if not (_joined_whole(a) and _joined_whole(b)):
         return _overlap(a.manifold, b.manifold, a.bounds, b.bounds, levels)
     box = {id(p): p.bounds for p, _ in (*a.parts, *b.parts)}
-    ya = np.array([y for _, y in a.parts])
-    yb = np.array([y for _, y in b.parts])
-    lo_a, hi_a = (np.array([box[id(p)][k] for p, _ in a.parts]) + np.c_[0 * ya, ya, 0 * ya] for k in (0, 1))
-    lo_b, hi_b = (np.array([box[id(p)][k] for p, _ in b.parts]) + np.c_[0 * yb, yb, 0 * yb] for k in (0, 1))
+    lo_a, hi_a = _placed_boxes(a.parts, box)
+    lo_b, hi_b = _placed_boxes(b.parts, box)
     meet = (np.minimum(hi_a[:, None], hi_b[None]) > np.maximum(lo_a[:, None], lo_b[None])).all(axis=2)
-    pairs: dict = {}
+    pairs: dict = {}  # (part of a, part of b, b's shift from a) by identity -> the pair and its count
     for i, j in zip(*np.nonzero(meet)):
-        (pa, _), (pb, _) = a.parts[i], b.parts[j]
-        key = (id(pa), id(pb), float(yb[j] - ya[i]))
-        pairs[key] = (pa, pb, pairs[key][2] + 1 if key in pairs else 1)
+        (pa, ya), (pb, yb) = a.parts[i], b.parts[j]
+        key = (id(pa), id(pb), yb - ya)
+        pairs[key] = (pa, pb, yb - ya, pairs[key][3] + 1 if key in pairs else 1)
     total = 0.0
-    for (_, _, dy), (pa, pb, count) in pairs.items():
+    for pa, pb, dy, count in pairs.values():
         moved = pb.manifold.translate((0.0, dy, 0.0))
         total += count * _overlap(pa.manifold, moved, box[id(pa)], box[id(pb)] + (0, dy, 0), levels)
     return float(total)
+
+
+def _placed_boxes(parts, box: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Each part's bounding box where the joined solid has it: (P, 3) lows and highs."""
+    shift = np.array([(0.0, y, 0.0) for _, y in parts])
+    return (np.array([box[id(p)][k] for p, _ in parts]) + shift for k in (0, 1))
 
 
 def _joined_whole(s: Solid) -> bool:
