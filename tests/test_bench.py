@@ -39,8 +39,12 @@ def test_quick_bench(tmp_path):
     assert plan["small"]["reference"] == "exhaustive optimum" and plan["recovery"]["max_error_L"] < 1e-6
     assert "plan, 28 modules, default (s)" in names
     # the speed issue's figures: the floor measured against the build, where the time goes, sweep throughput
-    fl = res["floor"]
+    fl, whole = res["floor"], res["whole"]
     assert fl["modules"] == 36 and fl["floor_s"] > 0 and fl["ratio"] == fl["yoshifab_s"] / fl["floor_s"]
+    assert set(whole["runs_s"]) == {"3 modules", "36 modules", "floor, 36 modules", "28 modules in 4 segments"}
+    assert all(len(v) == whole["repeat"] and min(v) > 0 for v in whole["runs_s"].values())
+    by_name = {b["budget"]: b["measured"] for b in res["budgets"]}
+    assert by_name["whole build, 36 modules (s)"] == whole["whole_s"]["36 modules"] == fl["yoshifab_s"]
     assert all(set(r["stages_s"]) >= {"regions", "solids", "checks", "3mf"} for r in res["scaling"])
     execs = {(r["executor"], r["workers"]) for r in res["sweep"]}
     assert {("process", 2), ("dask", 2), ("serial", 1)} <= execs and all(r["running"] > 0 for r in res["sweep"])

@@ -11,6 +11,8 @@ Charts (PNG) and a table (JSON and CSV) go to ``OUT/``:
 * scaling: whole-command time and peak memory from 1 to 100 modules, fitted;
 * plan: beam width -> search time and error against the exhaustive optimum
   (m <= 7) and the best found (m = 28) (plan_bench.py);
+* whole builds: the budgets' commands and the plain-script floor, taken in
+  turn (interleaved) so that they share the machine's moods;
 * budgets: the targets beside the measurements, and a B-rep CAD build of the
   same sheet (build123d, if installed) as the peer.
 """
@@ -66,17 +68,18 @@ _ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 def whole_process(args: list[str], repeat: int) -> tuple[float, float]:
     """Median wall time (s) and peak RSS (MiB) of a command, each run in a fresh parent
     (after one unmeasured run, which writes the bytecode cache)."""
-    times, rss = [], []
     subprocess.run(args, capture_output=True, env=_ENV)
-    for _ in range(repeat):
-        out = subprocess.run([sys.executable, "-c", _CHILD, *args], capture_output=True, text=True, check=True,
-                             env=_ENV)
-        dt, kb, rc = out.stdout.split()
-        if rc != "0":
-            raise RuntimeError(f"{' '.join(args)} exited {rc}")
-        times.append(float(dt))
-        rss.append(int(kb) / 1024)
-    return statistics.median(times), statistics.median(rss)
+    runs = [_measured(args) for _ in range(repeat)]
+    return statistics.median(t for t, _ in runs), statistics.median(m for _, m in runs)
+
+
+def _measured(args: list[str]) -> tuple[float, float]:
+    """One run of a command in a fresh parent: wall time (s) and peak RSS (MiB)."""
+    out = subprocess.run([sys.executable, "-c", _CHILD, *args], capture_output=True, text=True, check=True, env=_ENV)
+    dt, kb, rc = out.stdout.split()
+    if rc != "0":
+        raise RuntimeError(f"{' '.join(args)} exited {rc}")
+    return float(dt), int(kb) / 1024
 
 
 def _median(fn, repeat):
@@ -168,8 +171,12 @@ def _floor_script() -> Path:
     return Path(__file__).with_name("floor.py")
 
 
-def floor(modules: int, repeat: int, tmp: str) -> dict:
-    """yoshifab build against the plain numpy + shapely floor (floor.py), interleaved, medians."""
+def whole_builds(repeat: int, tmp: str) -> dict:
+    """The budgets' whole commands and the floor, interleaved ``repeat`` times, medians:
+    ``yoshifab build`` of 3 and 36 modules (one sheet), the plain numpy + shapely floor
+    (floor.py) for the 36-module solids, and the 28-module boom in 4 segments. On
+    2 noisy cores one command's runs in a row move with the machine; runs taken
+    in turn share its moods, so the figures (and yoshifab / floor) are comparable."""
     import importlib.util
 
     from .params import default_params
@@ -178,16 +185,24 @@ def floor(modules: int, repeat: int, tmp: str) -> dict:
     spec = importlib.util.spec_from_file_location("yoshifab_floor", _floor_script())
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    b = build(default_params(modules=modules), patterns=False)
-    slabs = Path(tmp) / f"slabs-{modules}.npz"
+    b = build(default_params(modules=36), patterns=False)
+    slabs = Path(tmp) / "slabs-36.npz"
     mod.dump(b.regions.layers(b.params), slabs)
-    ours, base = [], []
-    exe = [sys.executable, "-m", "yoshifab.cli", "build", "--out", tmp, "--segments", "1", "--modules", str(modules)]
+    exe = [sys.executable, "-m", "yoshifab.cli", "build", "--out", tmp]
+    commands = {"3 modules": [*exe, "--segments", "1", "--modules", "3"],
+                "36 modules": [*exe, "--segments", "1", "--modules", "36"],
+                "floor, 36 modules": [sys.executable, str(_floor_script()), str(slabs), str(Path(tmp) / "floor")],
+                "28 modules in 4 segments": [*exe, "--modules", "28"]}
+    for args in commands.values():
+        subprocess.run(args, capture_output=True, env=_ENV)  # writes the bytecode cache; not measured
+    runs: dict[str, list[float]] = {k: [] for k in commands}
     for _ in range(repeat):
-        ours.append(whole_process(exe, 1)[0])
-        base.append(whole_process([sys.executable, str(_floor_script()), str(slabs), str(Path(tmp) / "floor")], 1)[0])
-    y, f = statistics.median(ours), statistics.median(base)
-    return {"modules": modules, "yoshifab_s": y, "floor_s": f, "ratio": y / f}
+        for k, args in commands.items():
+            runs[k].append(_measured(args)[0])
+    whole = {k: statistics.median(v) for k, v in runs.items()}
+    return {"repeat": repeat, "whole_s": whole, "runs_s": runs,
+            "floor": {"modules": 36, "yoshifab_s": whole["36 modules"], "floor_s": whole["floor, 36 modules"],
+                      "ratio": whole["36 modules"] / whole["floor, 36 modules"]}}
 
 
 def sweep_rate(cases, metrics_only, jobs, executor="process", chunk=None):
@@ -308,21 +323,18 @@ def plan_panel(quick: bool) -> dict:
             "beam_plans": B.beam_plans((5,) if quick else (5, 6, 7), 3 if quick else 4)}
 
 
-def budgets(quick: bool, repeat: int, tmp: str, scale_rows: list[dict], plan: dict, floor_row: dict,
-            sweep_rows: list[dict], ratios: dict) -> list[dict]:
+def budgets(quick: bool, repeat: int, tmp: str, whole: dict, plan: dict, sweep_rows: list[dict],
+            ratios: dict) -> list[dict]:
     measured = {"plan, 28 modules, default (s)": plan["default"]["median_s"],
                 "plan, 28 modules, --quality (s)": plan["quality"]["median_s"],
                 "plan, chain-made 28-module target recovered, search (s)": plan["recovery"]["max_s"],
                 "plan, m <= 7 beam above the exhaustive optimum (% RMS)": 100 * plan["beam_plans"]["worst_err"]}
-    whole = {r["modules"]: r["whole_s"] for r in scale_rows}
-    exe = [sys.executable, "-m", "yoshifab.cli", "build", "--out", tmp]
     for m in (3, 36):  # one sheet (--segments 1), as the budget was set
-        measured[f"whole build, {m} modules (s)"] = whole.get(m) or whole_process(
-            [*exe, "--segments", "1", "--modules", str(m)], repeat)[0]
+        measured[f"whole build, {m} modules (s)"] = whole["whole_s"][f"{m} modules"]
         measured[f"geometry, {m} modules (s)"] = _geometry(m, repeat)
     # the paper's meter-scale boom: 4 bed-sized segments and every output
-    measured["whole build, 28 modules in 4 segments (s)"] = whole_process([*exe, "--modules", "28"], repeat)[0]
-    measured["whole build / floor, 36 modules (ratio)"] = floor_row["ratio"]
+    measured["whole build, 28 modules in 4 segments (s)"] = whole["whole_s"]["28 modules in 4 segments"]
+    measured["whole build / floor, 36 modules (ratio)"] = whole["floor"]["ratio"]
     # the sweep budgets: the scan's process pool, 2 workers, chunks sized automatically, start-up included
     pick = {(r["depth"], r["executor"]): r for r in sweep_rows if r["chunk"] == "auto"}
     measured["sweep metrics-only, one core (cases/s)"] = pick[("metrics-only", "serial")]["running"]
@@ -344,7 +356,7 @@ def budgets(quick: bool, repeat: int, tmp: str, scale_rows: list[dict], plan: di
     else:
         for m in ((3,) if quick else (3, 36)):
             dt, _ = whole_process([sys.executable, "-m", "yoshifab.peer_brep", str(m), tmp], 1 if quick else 3)
-            ours = whole.get(m) or measured.get(f"whole build, {m} modules (s)")
+            ours = measured[f"whole build, {m} modules (s)"]
             rows.append({"budget": f"B-rep peer, {m} modules, whole (s)", "target": ours, "measured": dt,
                          "met": dt >= ours, "note": f"build123d/OCCT; yoshifab {ours:.2f} s, {dt / ours:.1f}x faster"})
     return rows
@@ -470,13 +482,14 @@ def run_bench(out: Path, quick: bool = False) -> dict:
         res["solver"] = solver()
         res["scaling"] = scaling([1, 3] if quick else [1, 3, 10, 36, 100], 1 if quick else 3, tmp)
         res["plan"] = plan_panel(quick)
-        res["floor"] = floor(36, 1 if quick else 5, tmp)
+        res["whole"] = whole_builds(1 if quick else 7, tmp)
+        res["floor"] = res["whole"]["floor"]
         cases = sweep_cases(4000 if quick else 200_000, 6 if quick else 20)
         res["sweep"] = sweep_scan(*cases, batches=(1024, 16384) if quick else BATCHES, quick=quick)
         res["dask_ratio"] = dask_ratio(*cases, rounds=1 if quick else 3) if any(
             r["executor"] == "dask" for r in res["sweep"]) else {}
-        res["budgets"] = budgets(quick, 1 if quick else 3, tmp, res["scaling"], res["plan"], res["floor"],
-                                 res["sweep"], res["dask_ratio"])
+        res["budgets"] = budgets(quick, 1 if quick else 3, tmp, res["whole"], res["plan"], res["sweep"],
+                                 res["dask_ratio"])
     table = io.StringIO()
     w = csv.writer(table, lineterminator="\n")
     w.writerow(["section", "key", "value"])
