@@ -351,9 +351,18 @@ def _executor(kind: str, jobs: int, scheduler: str | None):
 
             # A worker's statistical profiler samples its threads every 10 ms (GIL time taken
             # from the cases), and Dask's MALLOC_TRIM_THRESHOLD_ makes glibc map and unmap
-            # every numpy temporary: both cost a batch of array math ~10-20 % here.
+            # every numpy temporary: both cost a batch of array math ~10-20 % here. Its
+            # event-loop health tick (every 20 ms), system monitor (psutil, every 0.5 s)
+            # and memory monitor (every 0.1 s, in each worker and nanny) wake every process
+            # to take the GIL or a core from the cases: on 2 cores a batch ran ~10 % slower
+            # on a worker than in a plain process until they were slowed to 1-2 s (they
+            # drive the dashboard and memory limits, which a sweep of bounded batches
+            # does not need at that pace).
             with dask.config.set({"distributed.worker.profile.enabled": False,
-                                  "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+                                  "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                                  "distributed.admin.tick.interval": "1s",
+                                  "distributed.admin.system-monitor.interval": "2s",
+                                  "distributed.worker.memory.monitor-interval": "2s"}):
                 cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None)
             client = Client(cluster)
         client.run(warm_up)  # every worker imports what a case needs now, not inside the first chunk
