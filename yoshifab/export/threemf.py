@@ -162,7 +162,7 @@ def threemf_bytes(build, flavor: str = "prusa", text: dict | None = None) -> byt
     """
     text = {} if text is None else text
 
-    def vertices_xml(s) -> str:
+    def vertices_xml(s) -> bytes:
         if id(s) not in text:
             text[id(s)] = (s, _vertices_xml(s.vertices))
         return text[id(s)][1]
