@@ -153,6 +153,23 @@ def test_console_script_exit_status(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize("without_click", [False, True])
+def test_an_unknown_option_is_a_usage_error(tmp_path, without_click):
+    """Exit 2 with typer's usage message, not an internal error, whichever click typer
+    runs on; since typer 0.26 carries its own, a user's install may have no click at all."""
+    import typer
+
+    vendored = not typer.BadParameter.__module__.startswith("click")
+    if without_click and not vendored:
+        pytest.skip("this typer runs on click")
+    block = "import sys; sys.modules['click'] = None; " if without_click else "import sys; "
+    code = block + "from yoshifab.cli import main; sys.argv = ['yoshifab', 'build', '--nosuch']; main()"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    assert "No such option: --nosuch" in proc.stderr and "internal error" not in proc.stderr
+    assert "Traceback" not in proc.stderr and not list(tmp_path.iterdir())
+
+
 def test_3mf_flavour_flag(tmp_path):
     result, out = run(tmp_path, "--modules", "1", "--3mf-flavor", "cura", "--name", "c")
     assert result.exit_code == 0

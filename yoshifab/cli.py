@@ -44,9 +44,7 @@ def main() -> None:
     except (typer.Exit, typer.Abort) as exc:
         sys.exit(getattr(exc, "exit_code", 1))
     except Exception as exc:  # noqa: BLE001 - the one place that keeps tracebacks from users
-        import click
-
-        if isinstance(exc, click.exceptions.ClickException):
+        if isinstance(exc, _click_exception()):  # a usage error: "No such option", exit 2
             exc.show()
             sys.exit(exc.exit_code)
         if _DEBUG["on"] or "--debug" in sys.argv:
@@ -55,6 +53,12 @@ def main() -> None:
                    "and please report it", err=True)
         sys.exit(1)
     sys.exit(rc if isinstance(rc, int) else 0)
+
+
+def _click_exception() -> type:
+    """The ClickException class typer raises: click's own before typer 0.26, the copy
+    of click typer carries since (where click itself may not be installed at all)."""
+    return next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
 
 
 def _fail_input(exc) -> None:
