@@ -190,3 +190,13 @@ def test_xml_numbers_are_the_values_to_half_their_last_digit():
 
 def test_the_flavours_made_side_by_side_are_the_flavours_made_one_by_one(default_build):
     assert threemf_set(default_build, list(FLAVORS)) == [threemf_bytes(default_build, f) for f in FLAVORS]
+
+
+def test_an_unwanted_3mf_is_not_made(default_build):
+    """A build whose checks failed sets the event: the 3MF's thread makes no flavour."""
+    import threading
+
+    unwanted = threading.Event()
+    unwanted.set()
+    assert threemf_set(default_build, list(FLAVORS), unwanted) is None
+    assert threemf_set(default_build, ["prusa"], threading.Event()) == [threemf_bytes(default_build, "prusa")]

@@ -7,6 +7,7 @@ write, and :func:`write` puts them on disk.
 from __future__ import annotations
 
 import math
+import threading
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field, replace
@@ -226,7 +227,8 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
     names = threemf_names(name, flavor)
     unchecked = Build(p, name, pat, reg, solids, {}, (), {"yoshifab": __version__, "name": name,
                                                          "params": _params_dict(p), **sheet_report}, turned)
-    threemf = _start(threemf_set, unchecked, list(names.values()))
+    unwanted = threading.Event()
+    threemf = _start(threemf_set, unchecked, list(names.values()), unwanted)
     findings, volumes = validate(p, pat, reg, solids, {k: stl[f"{name}-{k}.stl"] for k in solids}, shared.widths)
     clock.lap("checks")
     report = {
@@ -239,7 +241,8 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
         **sheet_report,
     }
     draft = Build(p, name, pat, reg, solids, {}, tuple(findings), report, turned)
-    if not draft.ok:  # nothing but the report will be written (the 3MF's thread ends on its own)
+    if not draft.ok:  # nothing but the report will be written
+        unwanted.set()  # the 3MF's thread stops before its next flavour
         return replace(draft, report={**report, "timings_s": clock.timings})
     files = dict(zip(names, threemf.result()))
     files.update(stl)

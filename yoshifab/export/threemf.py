@@ -249,15 +249,25 @@ def threemf_bytes(build, flavor: str = "prusa", text: dict | None = None) -> byt
     return _zip(dict(sorted(files.items(), key=lambda kv: kv[0] != "[Content_Types].xml")))
 
 
-def threemf_set(build, flavors) -> list[bytes]:
+def threemf_set(build, flavors, unwanted=None) -> list[bytes] | None:
     """One build's 3MF in each of ``flavors``: its vertices formatted once, the
     flavours made side by side (deflate and numpy's formatting release the GIL,
-    so two cores share the work; the bytes are the same as one by one)."""
+    so two cores share the work; the bytes are the same as one by one).
+
+    ``unwanted``: a ``threading.Event``; once it is set, no flavour not yet
+    begun is made and the call returns None (a build whose checks failed).
+    """
     text = {id(s): (s, _vertices_xml(s.vertices)) for s in build.solids.values()}
+
+    def one(flavor: str) -> bytes | None:
+        return None if unwanted is not None and unwanted.is_set() else threemf_bytes(build, flavor, text)
+
     if len(flavors) == 1:
-        return [threemf_bytes(build, flavors[0], text)]
-    with ThreadPoolExecutor(len(flavors)) as pool:
-        return list(pool.map(lambda flavor: threemf_bytes(build, flavor, text), flavors))
+        made = [one(flavors[0])]
+    else:
+        with ThreadPoolExecutor(len(flavors)) as pool:
+            made = list(pool.map(one, flavors))
+    return None if any(m is None for m in made) else made
 
 
 def _placement(printer, lo, hi, turned: bool) -> str:
