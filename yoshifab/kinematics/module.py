@@ -41,9 +41,8 @@ def facets(state: str) -> list[tuple[int, int, int]]:
     return out
 
 
-#: Each mid vertex's four legs: (mid vertex k, which of base[k], base[k+1], top[k], top[k+1]).
+#: The mid vertex of each of the 12 legs (mid vertex k to base[k], base[k+1], top[k], top[k+1]).
 _LEG_MID = np.repeat(np.arange(3), 4)
-_LEG_BASE = np.array([[k, (k + 1) % 3] for k in range(3)])
 
 
 def _residuals(m: np.ndarray, ends: np.ndarray, popped: np.ndarray, fixed: np.ndarray, leg: float):
