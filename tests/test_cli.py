@@ -153,17 +153,15 @@ def test_console_script_exit_status(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("without_click", [False, True])
-def test_an_unknown_option_is_a_usage_error(tmp_path, without_click):
+def test_an_unknown_option_is_a_usage_error(tmp_path):
     """Exit 2 with typer's usage message, not an internal error, whichever click typer
-    runs on; since typer 0.26 carries its own, a user's install may have no click at all."""
+    runs on: since typer 0.26 carries its own, and a user's install may have no click
+    at all, so there the run blocks click's import (the test extras install it)."""
     import typer
 
     vendored = not typer.BadParameter.__module__.startswith("click")
-    if without_click and not vendored:
-        pytest.skip("this typer runs on click")
-    block = "import sys; sys.modules['click'] = None; " if without_click else "import sys; "
-    code = block + "from yoshifab.cli import main; sys.argv = ['yoshifab', 'build', '--nosuch']; main()"
+    block = "sys.modules['click'] = None; " if vendored else ""
+    code = f"import sys; {block}from yoshifab.cli import main; sys.argv = ['yoshifab', 'build', '--nosuch']; main()"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 2, proc.stderr
     assert "No such option: --nosuch" in proc.stderr and "internal error" not in proc.stderr
