@@ -235,11 +235,10 @@ def overlap_volume(a: Solid, b: Solid, levels) -> float:
     lo_a, hi_a = _placed_boxes(a.parts, box)
     lo_b, hi_b = _placed_boxes(b.parts, box)
     meet = (np.minimum(hi_a[:, None], hi_b[None]) > np.maximum(lo_a[:, None], lo_b[None])).all(axis=2)
-    pairs: dict = {}  # (part of a, part of b, b's shift from a) by identity -> the pair and its count
+    pairs: dict = {}  # (part of a, part of b, b's shift from a), by identity -> [the two, shift, count]
     for i, j in zip(*np.nonzero(meet)):
         (pa, ya), (pb, yb) = a.parts[i], b.parts[j]
-        key = (id(pa), id(pb), yb - ya)
-        pairs[key] = (pa, pb, yb - ya, pairs[key][3] + 1 if key in pairs else 1)
+        pairs.setdefault((id(pa), id(pb), yb - ya), [pa, pb, yb - ya, 0])[3] += 1
     total = 0.0
     for pa, pb, dy, count in pairs.values():
         moved = pb.manifold.translate((0.0, dy, 0.0))

@@ -225,8 +225,9 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
     # of numpy release the GIL, so the two share the cores), and kept only if
     # the checks pass. Its stage's time is what is left to wait for after them.
     names = threemf_names(name, flavor)
+    params = _params_dict(p)
     unchecked = Build(p, name, pat, reg, solids, {}, (), {"yoshifab": __version__, "name": name,
-                                                         "params": _params_dict(p), **sheet_report}, turned)
+                                                         "params": params, **sheet_report}, turned)
     unwanted = threading.Event()
     threemf = _start(threemf_set, unchecked, list(names.values()), unwanted)
     findings, volumes = validate(p, pat, reg, solids, {k: stl[f"{name}-{k}.stl"] for k in solids}, shared.widths)
@@ -235,7 +236,7 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
         "yoshifab": __version__,
         "name": name,
         "verdict": checks.verdict(findings).value,
-        "params": _params_dict(p),
+        "params": params,
         "derived": _derived(p, pat, reg, solids, volumes),
         "findings": [f.to_dict() for f in findings],
         **sheet_report,

@@ -557,12 +557,15 @@ def finish(folder: Path, target: Path, varied: list[str]) -> list[Path]:
     return [target / name for name in ("results.csv", "results.parquet", *pictures)]
 
 
-def rows(folder: Path) -> list[dict]:
-    """Every row of a (small) batched sweep, by case: for tests and the Python API."""
+def table(folder: Path):
+    """Every row of a batched sweep, by case, as one pyarrow Table (the Python API's)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     files = batch_files(folder)
-    if not files:
-        return []
-    return pa.concat_tables([pq.read_table(f) for f in files]).to_pylist()
+    return pa.concat_tables([pq.read_table(f) for f in files]) if files else schema().empty_table()
+
+
+def rows(folder: Path) -> list[dict]:
+    """Every row of a (small) batched sweep, by case, as dicts: for tests and the bench."""
+    return table(folder).to_pylist()

@@ -665,9 +665,7 @@ def sweep(axes: dict[str, Iterable], params: dict | None = None, profile: str = 
     def go(where: Path):
         if metrics_only:
             sb.run(sb.Cases.grid(resolved, zip_axes), merged, where, jobs, executor, progress=False)
-            import pyarrow as pa
-
-            return pa.Table.from_pylist(sb.rows(where), schema=sb.schema())
+            return sb.table(where)
         return table(run(grid(resolved, zip_axes), merged, where, False, False, jobs, executor, progress=False))
 
     if folder is None:
