@@ -354,10 +354,10 @@ def _executor(kind: str, jobs: int, scheduler: str | None):
             # every numpy temporary: both cost a batch of array math ~10-20 % here. Its
             # event-loop health tick (every 20 ms), system monitor (psutil, every 0.5 s)
             # and memory monitor (every 0.1 s, in each worker and nanny) wake every process
-            # to take the GIL or a core from the cases: on 2 cores a batch ran ~10 % slower
-            # on a worker than in a plain process until they were slowed to 1-2 s (they
-            # drive the dashboard and memory limits, which a sweep of bounded batches
-            # does not need at that pace).
+            # to take the GIL or a core from the cases; slowed to 1-2 s (they drive the
+            # dashboard and memory limits, which a sweep of bounded batches does not need
+            # at that pace), Dask / pool on array math measured 1.01-1.08 against 0.92
+            # (bench.dask_ratio, three interleaved pairs each, README).
             with dask.config.set({"distributed.worker.profile.enabled": False,
                                   "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
                                   "distributed.admin.tick.interval": "1s",
