@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import glob
 import math
 from pathlib import Path
@@ -194,3 +195,85 @@ def test_tpu_profile_prints_facets_in_the_tpu_it_was_fitted_with():
     assert p.nylon.youngs_modulus_MPa == p.tpu.youngs_modulus_MPa
     assert p.nylon.density_g_cm3 == p.tpu.density_g_cm3
     assert p.tpu == default_params().tpu
+
+
+def _rotated(x, node, a, b, angle):
+    """``x`` with ``node`` turned by ``angle`` about the line a-b (Rodrigues)."""
+    k = (x[b] - x[a]) / np.linalg.norm(x[b] - x[a])
+    v = x[node] - x[a]
+    out = x.copy()
+    out[node] = x[a] + v * math.cos(angle) + np.cross(k, v) * math.sin(angle) + k * (k @ v) * (1 - math.cos(angle))
+    return out
+
+
+def test_one_sided_stop_against_its_closed_form():
+    """A strip's two edge hinges (panel A's wing 0 on 1-2, panel B's wing 5 on 3-4): turning the wings
+    by alpha and beta folds it alpha + beta; the stop stores nothing up to phi_c and k/2 (phi - phi_c)^2
+    beyond, its force is the energy's gradient and its tangent the force's (central differences)."""
+    from yoshifab.mechanics.elements import Model, dihedral, stop_folds
+
+    x = np.array([[-1, 0.5, 0], [0, 0, 0], [0, 1, 0], [1, 0, 0], [1, 1, 0], [2, 0.5, 0.0]])
+    pair = [[0, 1, 2, 4], [1, 3, 4, 5]]
+    # orient each hinge so that a positive turn of its wing about the axis is a positive fold
+    sign = [np.sign(dihedral(_rotated(x, w, a, b, 0.1), np.array([h]))[0] - math.pi) for h, w, a, b in
+            ((pair[0], 0, 2, 1), (pair[1], 5, 3, 4))]
+    k, phi_c = 7.0, 0.6
+    m = Model(x, np.zeros((0, 2)), [], np.zeros((0, 4)), [], [], [], stops=[pair], stop_sign=[sign],
+              stop_angle=[phi_c], stop_k=[k])
+    for alpha, beta in ((0.2, 0.3), (0.4, 0.5), (-0.3, 1.2), (1.0, 0.9)):
+        y = _rotated(_rotated(x, 0, 2, 1, alpha), 5, 3, 4, beta)
+        assert stop_folds(m, y)[0] == pytest.approx(alpha + beta, abs=1e-12)
+        u = (y - x).ravel()
+        e, f, K = internal(m, u)
+        assert e == pytest.approx(0.5 * k * max(0.0, alpha + beta - phi_c) ** 2, abs=1e-12)
+        h = 1e-6
+        cols = [internal(m, u + h * dv)[1] - internal(m, u - h * dv)[1] for dv in np.eye(18)]
+        grad = [internal(m, u + h * dv)[0] - internal(m, u - h * dv)[0] for dv in np.eye(18)]
+        assert np.allclose(f, np.array(grad) / (2 * h), atol=1e-6)
+        assert np.allclose(K.toarray(), np.array(cols).T / (2 * h), atol=1e-5)
+        assert np.allclose(K.toarray(), K.toarray().T, atol=1e-12)
+
+
+def test_walls_meet_at_d_over_h_and_stop_as_the_strip_and_walls_in_series():
+    """The walls' inner faces are radii of the bent strip: they meet at rho = d / h, h = t1 + t2 + t3/2
+    (1 rad at d1 = 1 mm); beyond, k = h^2 / (1 / k_strip + 2 d3 / (E' (t1 + t2)))."""
+    p = default_params()
+    s = layer_stack(p)
+    h = p.t1_mm + p.t2_mm + p.t3_mm / 2
+    q = p.tpu.youngs_modulus_MPa / (1 - p.tpu.poisson_ratio ** 2)
+    for d in (p.d1_mm, p.d2_mm):
+        rho, k = s.wall_contact(d)
+        assert rho == pytest.approx(d / h, rel=1e-12)
+        assert k == pytest.approx(h * h / (1 / s.crease_stretch(d) + 2 * p.d3_mm / (q * (p.t1_mm + p.t2_mm))), rel=1e-12)
+    assert dataclasses.replace(s, wall_width_mm=0.0).wall_contact(1.0) is None  # no walls, no stop
+
+
+def test_wall_stops_guard_the_nylon_side_of_every_crease():
+    """Built in 000 with the walls, the horizontal creases fold ~142 deg towards their walls (the nylon
+    side: ``kinematics.hinge.fold_report`` closes them there for the nylon-outside print) and the
+    inclined ones ~139 deg away from them; in 111 every stop is open (flat creases) and the linear
+    stiffness is the model's without the walls."""
+    from yoshifab.mechanics.elements import stop_folds
+    from yoshifab.kinematics.hinge import fold_report
+
+    p = default_params(modules=1)
+    assert fold_report(p.beta_deg, p.d1_mm, p.d2_mm, p.d3_mm, p.t1_mm, p.t2_mm, p.t3_mm).side_out == "nylon outside"
+    b = build(p, ("000",), wall_contact=True)
+    m = b.model
+    fold = np.degrees(np.pi - np.mod(np.pi - stop_folds(m, m.x0), 2 * np.pi))
+    horizontal = np.array([d == p.d2_mm for d in _stop_channels(b, p)])
+    assert np.allclose(fold[horizontal], 142.2, atol=0.5)
+    assert np.allclose(fold[~horizontal], -139.2, atol=0.5)
+    flat = build(p, ("111",), wall_contact=True)
+    assert len(flat.model.stops) == 18
+    assert np.all(stop_folds(flat.model, flat.model.x0) < flat.model.stop_angle - 0.8)
+    k_with = internal(flat.model, np.zeros(flat.model.n_dofs))[2].toarray()
+    bare = build(p, ("111",)).model
+    assert np.allclose(k_with, internal(bare, np.zeros(bare.n_dofs))[2].toarray(), rtol=0, atol=1e-9)
+
+
+def _stop_channels(b, p):
+    """The channel width of each stop: its panel-A edge hinge is one of the strip group's hinges."""
+    m = b.model
+    horizontal = {tuple(h) for h in m.hinges[b.groups["strip_horizontal"][1]].tolist()}
+    return [p.d2_mm if tuple(a) in horizontal else p.d1_mm for a in m.stops[:, 0].tolist()]

@@ -78,3 +78,28 @@ def test_the_default_rest_folds_the_inclined_creases_the_wrong_way():
 def test_unknown_strip_rest_is_a_param_error():
     with pytest.raises(ParamError, match="strip_rest"):
         deploy(default_params(modules=1), ("111",), strip_rest="flat")
+
+
+def test_the_walls_stop_the_default_rests_wrong_way_folds_at_their_contact():
+    """With the walls' stops (``wall_contact``) each stop's fold is its crease's (``crease_folds``, the
+    sign towards the walls); the default rest drives the inclined creases towards their walls, which
+    now hold them within ~1 deg past d1 / h = 57.3 deg (62-73 deg without); the half-fold rest folds
+    them away from the walls and is unchanged by them."""
+    from yoshifab.mechanics.elements import stop_folds
+
+    p = default_params(modules=1)
+    for strip_rest in ("folded", "half-fold"):
+        dep = deploy(p, ("111",), strip_rest=strip_rest, wall_contact=True)
+        m = dep.boom.model
+        phi = np.degrees(stop_folds(m, m.x0 + dep.u.reshape(-1, 3)))
+        folds = crease_folds(dep)
+        both = np.concatenate([folds["inclined"]["relaxed_deg"], folds["horizontal"]["relaxed_deg"]])
+        assert np.allclose(np.sort(np.abs(phi)), np.sort(np.abs(both)), atol=1e-9)
+        inclined = folds["inclined"]["relaxed_deg"]
+        if strip_rest == "folded":
+            assert np.all(np.abs(inclined) > 56.0) and np.all(np.abs(inclined) < 57.3 + 1.5)
+            assert phi.max() > 57.3  # the inclined stops are pressed
+        else:
+            bare = crease_folds(deployed("half-fold"))["inclined"]["relaxed_deg"]
+            assert np.allclose(inclined, bare, atol=1e-6)
+            assert np.all(phi < np.degrees(m.stop_angle))  # no stop is touched

@@ -16,6 +16,14 @@ exact derivative of these four vectors (product rule through ``m``, ``n``, ``|b|
 projections), which is what the paper's closed-form Hessian expands to; the tests hold both the force
 and the tangent against central differences.
 
+A *stop* is a one-sided rotational spring on a fold measured by two hinges (a crease strip's two edges):
+the fold ``phi = s_a (theta_a - pi) + s_b (theta_b - pi)`` (``s`` = +-1 orients each edge so that phi
+grows as the fold closes on the side the stop guards), energy ``k/2 max(0, phi - phi_c)^2``: nothing
+until the fold reaches the contact angle ``phi_c``, a spring beyond it (``stack.Stack.wall_contact``:
+the crease walls meeting). Its force and tangent are the chain rule through the same dihedral
+derivatives; the tangent is taken as zero at ``phi = phi_c`` exactly (a state built at its contact is
+not stiffened by it).
+
 Every element quantity is computed for all elements at once (stacked 3-vectors and 12 x 12 blocks) and
 assembled through one COO -> CSR conversion, which sums duplicate entries.
 """
@@ -28,7 +36,8 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["Model", "bar_lengths", "dihedral", "dihedral_derivatives", "free_dofs", "internal", "mesh_bars_hinges"]
+__all__ = ["Model", "bar_lengths", "dihedral", "dihedral_derivatives", "free_dofs", "internal", "mesh_bars_hinges",
+           "stop_folds"]
 
 
 @dataclass(frozen=True)
@@ -43,6 +52,11 @@ class Model:
         hinge_k: (H,) rotational stiffness, N*mm/rad (already times the hinge length).
         hinge_rest: (H,) rest dihedral angle, rad (pi = flat, in (0, 2 pi)).
         fixed: (F,) int DOF indices held at zero (dof = 3 * node + axis).
+        stops: (S, 2, 4) int the two hinges (i, j, k, l) whose turns from flat sum to each stop's fold
+            (none by default).
+        stop_sign: (S, 2) +-1, each hinge's turn counted towards the guarded side.
+        stop_angle: (S,) the contact fold phi_c, rad.
+        stop_k: (S,) the stop's rotational stiffness beyond contact, N*mm/rad (times its length).
     """
 
     x0: np.ndarray
@@ -52,6 +66,10 @@ class Model:
     hinge_k: np.ndarray
     hinge_rest: np.ndarray
     fixed: np.ndarray
+    stops: np.ndarray = None
+    stop_sign: np.ndarray = None
+    stop_angle: np.ndarray = None
+    stop_k: np.ndarray = None
 
     def __post_init__(self):
         # Normalise dtypes and empty shapes once, so every kernel can index without special cases.
@@ -63,12 +81,18 @@ class Model:
         put(self, "hinge_k", np.asarray(self.hinge_k, dtype=float).reshape(-1))
         put(self, "hinge_rest", np.asarray(self.hinge_rest, dtype=float).reshape(-1))
         put(self, "fixed", np.unique(np.asarray(self.fixed, dtype=np.int64).reshape(-1)))
+        put(self, "stops", np.asarray([] if self.stops is None else self.stops, dtype=np.int64).reshape(-1, 2, 4))
+        for name in ("stop_sign", "stop_angle", "stop_k"):
+            v = getattr(self, name)
+            put(self, name, np.asarray([] if v is None else v, dtype=float).reshape((-1, 2) if name == "stop_sign" else -1))
         n = len(self.x0)
+        if not len(self.stop_sign) == len(self.stop_angle) == len(self.stop_k) == len(self.stops):
+            raise ValueError(f"stop_sign / stop_angle / stop_k need {len(self.stops)} entries, one per stop")
         if len(self.bar_k) != len(self.bars):
             raise ValueError(f"bar_k has {len(self.bar_k)} entries for {len(self.bars)} bars")
         if len(self.hinge_k) != len(self.hinges) or len(self.hinge_rest) != len(self.hinges):
             raise ValueError(f"hinge_k / hinge_rest need {len(self.hinges)} entries, one per hinge")
-        for name, idx in (("bars", self.bars), ("hinges", self.hinges)):
+        for name, idx in (("bars", self.bars), ("hinges", self.hinges), ("stops", self.stops)):
             if idx.size and (idx.min() < 0 or idx.max() >= n):
                 raise ValueError(f"{name} refer to nodes outside 0..{n - 1}")
         if self.fixed.size and (self.fixed.min() < 0 or self.fixed.max() >= 3 * n):
@@ -94,19 +118,21 @@ class Model:
         return bar_lengths(self.x0, self.bars)
 
     @cached_property
-    def _element_dofs(self) -> tuple[np.ndarray, np.ndarray]:
-        # (B, 6) and (H, 12) global DOFs of each element, in the order of its local coordinates.
+    def _element_dofs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        # (B, 6), (H, 12) and (S, 24) global DOFs of each element, in the order of its local coordinates.
         axes = np.arange(3)
         return ((3 * self.bars[:, :, None] + axes).reshape(-1, 6),
-                (3 * self.hinges[:, :, None] + axes).reshape(-1, 12))
+                (3 * self.hinges[:, :, None] + axes).reshape(-1, 12),
+                (3 * self.stops.reshape(-1, 8)[:, :, None] + axes).reshape(-1, 24))
 
     @cached_property
     def _pattern(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         # The tangent's sparsity never changes: map every element entry to its CSR slot once, so
         # each assembly is one bincount instead of a COO sort (a third of internal() at 2,000 DOFs).
-        bd, hd = self._element_dofs
-        rows = np.concatenate([np.repeat(bd, 6, axis=1).ravel(), np.repeat(hd, 12, axis=1).ravel()])
-        cols = np.concatenate([np.tile(bd, (1, 6)).ravel(), np.tile(hd, (1, 12)).ravel()])
+        bd, hd, sd = self._element_dofs
+        rows = np.concatenate([np.repeat(bd, 6, axis=1).ravel(), np.repeat(hd, 12, axis=1).ravel(),
+                               np.repeat(sd, 24, axis=1).ravel()])
+        cols = np.concatenate([np.tile(bd, (1, 6)).ravel(), np.tile(hd, (1, 12)).ravel(), np.tile(sd, (1, 24)).ravel()])
         keys, slot = np.unique(rows * self.n_dofs + cols, return_inverse=True)
         indptr = np.searchsorted(keys // self.n_dofs, np.arange(self.n_dofs + 1))
         return slot.reshape(-1), (keys % self.n_dofs).astype(np.int32), indptr.astype(np.int32)
@@ -234,6 +260,30 @@ def dihedral_derivatives(x: np.ndarray, hinges: np.ndarray, hessian: bool = True
     return theta, grad, hess
 
 
+def stop_folds(model: Model, x: np.ndarray) -> np.ndarray:
+    """(S,) each stop's fold ``phi`` at node positions ``x``, rad (positive towards its guarded side)."""
+    theta = dihedral(x, model.stops.reshape(-1, 4)).reshape(-1, 2)
+    return np.sum(model.stop_sign * (theta - np.pi), axis=1)
+
+
+def _stop_terms(model: Model, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """The stops' energy, (S*24,) force and (S*24*24,) tangent entries at positions ``x``."""
+    n = len(model.stops)
+    theta, grad, hess = dihedral_derivatives(x, model.stops.reshape(-1, 4))
+    sign = model.stop_sign.reshape(-1)
+    phi = np.sum((sign * (theta - np.pi)).reshape(n, 2), axis=1)
+    over = np.maximum(phi - model.stop_angle, 0.0)
+    active = (over > 0.0).astype(float)
+    moment = model.stop_k * over                                            # N*mm
+    g = (sign[:, None] * grad).reshape(n, 24)                               # d phi / d x, both hinges
+    hd = np.zeros((n, 2, 12, 2, 12))
+    hs = (sign[:, None, None] * hess).reshape(n, 2, 12, 12)
+    hd[:, 0, :, 0], hd[:, 1, :, 1] = hs[:, 0], hs[:, 1]
+    k = (moment[:, None, None] * hd.reshape(n, 24, 24)
+         + (active * model.stop_k)[:, None, None] * g[:, :, None] * g[:, None, :])
+    return 0.5 * float(np.dot(model.stop_k, over ** 2)), (moment[:, None] * g).ravel(), k.ravel()
+
+
 def internal(model: Model, u: np.ndarray) -> tuple[float, np.ndarray, sp.csr_array]:
     """Stored energy, internal force and tangent stiffness at displacement ``u``.
 
@@ -248,7 +298,7 @@ def internal(model: Model, u: np.ndarray) -> tuple[float, np.ndarray, sp.csr_arr
     u = np.asarray(u, dtype=float).reshape(-1)
     ndof = model.n_dofs
     x = model.x0 + u.reshape(-1, 3)
-    bar_dofs, hinge_dofs = model._element_dofs
+    bar_dofs, hinge_dofs, stop_dofs = model._element_dofs
     energy = 0.0
     fvals, kvals = [], []
 
@@ -279,8 +329,14 @@ def internal(model: Model, u: np.ndarray) -> tuple[float, np.ndarray, sp.csr_arr
         hess += model.hinge_k[:, None, None] * grad[:, :, None] * grad[:, None, :]
         kvals.append(hess.ravel())
 
+    if len(model.stops):
+        e_stop, f_stop, k_stop = _stop_terms(model, x)
+        energy += e_stop
+        fvals.append(f_stop)
+        kvals.append(k_stop)
+
     slot, indices, indptr = model._pattern
-    dofs = np.concatenate([bar_dofs.ravel(), hinge_dofs.ravel()])
+    dofs = np.concatenate([bar_dofs.ravel(), hinge_dofs.ravel(), stop_dofs.ravel()])
     force = np.bincount(dofs, weights=np.concatenate(fvals), minlength=ndof) if fvals else np.zeros(ndof)
     data = np.bincount(slot, weights=np.concatenate(kvals), minlength=len(indices)) if kvals else np.zeros(0)
     K = sp.csr_array((data, indices, indptr), shape=(ndof, ndof))

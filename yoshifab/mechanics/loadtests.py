@@ -77,7 +77,7 @@ def _describe(boom, annealed: bool) -> dict:
 
 def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | None = None,
                 resolution: int = DEFAULT_RESOLUTION, annealed: bool = True, progress=None,
-                strip_links: int = 1, strip_rest: str = "folded") -> dict:
+                strip_links: int = 1, strip_rest: str = "folded", wall_contact: bool = False) -> dict:
     """Compression between flat plates along the boom's axis, as far along ``stroke_mm`` as the path goes.
 
     Args:
@@ -91,6 +91,7 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
         progress: optional callable(fraction) for a progress bar.
         strip_links: links across each crease strip (1, the calibrated default, or 2; ``model.build``).
         strip_rest: how the annealed crease rests are taken (``prestress.STRIP_RESTS``).
+        wall_contact: the crease walls' one-sided stops (``model.build``; off by default).
 
     Returns:
         The document (see the module docstring); ``stopped`` says why the path ended early, if it did.
@@ -100,7 +101,8 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
     states = _check_states(p, states)
     steps = int(steps or max(1, math.ceil(stroke_mm / STEP_MM)))
     t0 = time.perf_counter()
-    dep = deploy(p, states, resolution, annealed, strip_links=strip_links, strip_rest=strip_rest)
+    dep = deploy(p, states, resolution, annealed, strip_links=strip_links, strip_rest=strip_rest,
+                 wall_contact=wall_contact)
     boom = dep.boom
     path = displacement_control(boom.model, 3 * boom.top + 2, -float(stroke_mm), steps, u0=dep.u)
     if progress:

@@ -235,9 +235,11 @@ def _half_normals(facet: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 @lru_cache(maxsize=64)
-def cached_model(beta_deg, states, L, d1, d2, stack, side_sign, resolution, imperfection_mm, strip_links):
+def cached_model(beta_deg, states, L, d1, d2, stack, side_sign, resolution, imperfection_mm, strip_links,
+                 wall_contact=False):
     """The model of one geometry and layer stack, made once (a sweep and the benchmarks ask often)."""
-    return _build(beta_deg, states, L, d1, d2, stack, side_sign, resolution, imperfection_mm, strip_links)
+    return _build(beta_deg, states, L, d1, d2, stack, side_sign, resolution, imperfection_mm, strip_links,
+                  wall_contact)
 
 
 def strip_side(p: Params) -> float:
@@ -251,7 +253,7 @@ def strip_side(p: Params) -> float:
 
 
 def build(p: Params, states, resolution: int = DEFAULT_RESOLUTION, imperfection_mm: float = 0.0,
-          strip_links: int = 1) -> Boom:
+          strip_links: int = 1, wall_contact: bool = False) -> Boom:
     """The bar-and-hinge model of ``p`` printed and set in ``states`` (one per module, base first).
 
     Args:
@@ -261,6 +263,9 @@ def build(p: Params, states, resolution: int = DEFAULT_RESOLUTION, imperfection_
         imperfection_mm: amplitude of a geometric imperfection, mm (``_imperfection_shape``: a bump
             at mid height on one side); 0 for the perfect kinematic shape.
         strip_links: links across a crease strip, 1 (default) or 2 (see ``_build``'s ``strip``).
+        wall_contact: give every interior one-link crease segment its walls' one-sided stop
+            (``Stack.wall_contact``; ``elements.Model``'s stops). Off by default: docs/mechanics.md
+            says what it changes and why it is not the default.
     """
     from ..errors import ParamError
     from ..kinematics.table1 import check_states
@@ -277,10 +282,12 @@ def build(p: Params, states, resolution: int = DEFAULT_RESOLUTION, imperfection_
     if not 1 <= int(resolution) <= 8:
         raise ParamError("resolution", f"{resolution} must be 1 to 8", "give resolution=1 (the default) .. 8")
     return cached_model(float(p.beta_deg), states, float(p.length_mm), float(p.d1_mm), float(p.d2_mm),
-                   layer_stack(p), strip_side(p), int(resolution), float(imperfection_mm), int(strip_links))
+                   layer_stack(p), strip_side(p), int(resolution), float(imperfection_mm), int(strip_links),
+                   bool(wall_contact))
 
 
-def _build(beta_deg, states, L, d1, d2, stack: Stack, side_sign, r, imperfection_mm, strip_links=1) -> Boom:
+def _build(beta_deg, states, L, d1, d2, stack: Stack, side_sign, r, imperfection_mm, strip_links=1,
+           wall_contact=False) -> Boom:
     w = L / 2 * math.tan(math.radians(beta_deg))
     kin, kin_names = _kinematic_facets(beta_deg, states, L)
     flat, tris, half, keys = _facet_mesh(L, w, d1, d2, r)
@@ -320,6 +327,8 @@ def _build(beta_deg, states, L, d1, d2, stack: Stack, side_sign, r, imperfection
     E_s = stack.strip_stretch_N_per_mm2()
     new_nodes: list = []
     links: list = []
+    end_tri: dict = {}   # a strip end node -> the panel triangle it hangs from (one facet half: one plane)
+    stops: list = []     # (hinge A, hinge B, d) of every interior one-link strip segment
 
     def node(pos):
         new_nodes.append(pos)
@@ -346,6 +355,7 @@ def _build(beta_deg, states, L, d1, d2, stack: Stack, side_sign, r, imperfection
             links.extend((k, int(v)) for v in tri_all[tri])
             ids.append(k)
             wings.append(int(o))
+            end_tri[k] = tri
         return ids, wings[:-1] if len(wings) > 1 else wings
 
     def quad(p1, q1, p2, q2, l, ks, kg, group):
@@ -386,6 +396,7 @@ def _build(beta_deg, states, L, d1, d2, stack: Stack, side_sign, r, imperfection
                 add_hinge(WA[i], p1, q1, q2, (2.0 if hinge_b else 1.0) * kb * l, group)
                 if hinge_b:
                     add_hinge(p1, p2, q2, WB[i], 2.0 * kb * l, group)
+                    stops.append(((WA[i], p1, q1, q2), (p1, p2, q2, WB[i]), d, l))
                 add_hinge(q1, p1, q2, p2, kb * l, group)
             return
         M = [node(0.5 * (xs[a_] + xs[b_])) for a_, b_ in zip(A, B)]
@@ -473,7 +484,8 @@ def _build(beta_deg, states, L, d1, d2, stack: Stack, side_sign, r, imperfection
     fixed = np.concatenate([(3 * bottom[:, None] + np.arange(3)).ravel(), (3 * top[:, None] + np.arange(2)).ravel()])
     hinges_a = np.array(hinges)
     model = Model(x0=X, bars=bars_a, bar_k=bar_k, hinges=hinges_a, hinge_k=np.array(hinge_k),
-                  hinge_rest=dihedral(X, hinges_a), fixed=fixed)
+                  hinge_rest=dihedral(X, hinges_a), fixed=fixed,
+                  **(_wall_stops(X, stops, stack, tn, end_tri, side_sign) if wall_contact else {}))
     gh = np.array(h_group)
     groups = {g: (np.flatnonzero(b_group == g), np.flatnonzero(gh == g)) for g in GROUPS}
     groups["strip"] = tuple(np.union1d(groups["strip_inclined"][i], groups["strip_horizontal"][i]) for i in (0, 1))
@@ -481,6 +493,32 @@ def _build(beta_deg, states, L, d1, d2, stack: Stack, side_sign, r, imperfection
     panel_node[:n_f * P] = True
     return Boom(model=model, stack=stack, states=states, top=top, bottom=bottom, facets=kin,
                 height_mm=top_z, groups=groups, resolution=r, panel_node=panel_node)
+
+
+def _wall_stops(X: np.ndarray, stops: list, stack: Stack, tn: np.ndarray, end_tri: dict, side_sign: float) -> dict:
+    """The crease walls' contact (``Stack.wall_contact``) on every interior one-link strip segment, as
+    ``elements.Model``'s stop fields: its fold counted positive as it closes on the walls' (the
+    nylon's) side, the contact at ``d / h`` or, where the state is built folded further that way
+    (000's horizontal creases), at the built fold (the model is stress free as built)."""
+    rows = [(a, b, stack.wall_contact(d), l) for a, b, d, l in stops]
+    rows = [(a, b, c, l) for a, b, c, l in rows if c is not None]
+    if not rows:
+        return {}
+    ha = np.array([r[0] for r in rows])
+    hb = np.array([r[1] for r in rows])
+    # The nylon side of a panel is away from its strip, which hangs side_sign * tn off it. A fold
+    # closing there lifts panel A's wing off the strip along it (the growth direction m = a x b of
+    # hinge A's angle), and moves panel B's wing along it (angle B grows along -n, n = b x c).
+    nyl_a = -side_sign * tn[[end_tri[e] for e in ha[:, 1]]]   # p1 hangs from panel A
+    nyl_b = -side_sign * tn[[end_tri[e] for e in hb[:, 1]]]   # p2 from panel B
+    m = np.cross(X[ha[:, 0]] - X[ha[:, 1]], X[ha[:, 2]] - X[ha[:, 1]])
+    n = np.cross(X[hb[:, 2]] - X[hb[:, 1]], X[hb[:, 2]] - X[hb[:, 3]])
+    sign = np.stack([np.sign(np.einsum("ij,ij->i", m, nyl_a)), np.sign(-np.einsum("ij,ij->i", n, nyl_b))], 1)
+    nodes = np.stack([ha, hb], 1)
+    built = np.sum(sign * (dihedral(X, nodes.reshape(-1, 4)).reshape(-1, 2) - np.pi), axis=1)
+    contact = np.array([r[2][0] for r in rows])
+    return {"stops": nodes, "stop_sign": sign, "stop_angle": np.maximum(contact, built),
+            "stop_k": np.array([r[2][1] * r[3] for r in rows])}
 
 
 def _imperfection_shape(X: np.ndarray, kin: np.ndarray) -> np.ndarray:

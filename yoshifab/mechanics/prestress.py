@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import GeometryError, ParamError
 from ..params import Params
-from .elements import Model, dihedral, free_dofs
+from .elements import Model, dihedral, free_dofs, stop_folds
 from .model import DEFAULT_RESOLUTION, Boom, build
 from .newton import Space, newton_solve
 
@@ -93,7 +93,8 @@ def _kept_per_process(deploy_fn):
 
 @_kept_per_process
 def deploy(p: Params, states, resolution: int = DEFAULT_RESOLUTION, annealed: bool = True,
-           free_top: bool = True, strip_links: int = 1, *, strip_rest: str = "folded") -> Deployed:
+           free_top: bool = True, strip_links: int = 1, *, strip_rest: str = "folded",
+           wall_contact: bool = False) -> Deployed:
     """The boom of ``p`` in ``states``, relaxed under the annealing prestress (or stress free).
 
     Args:
@@ -105,6 +106,8 @@ def deploy(p: Params, states, resolution: int = DEFAULT_RESOLUTION, annealed: bo
         free_top: relax with the top ring free along z (standing); False holds it (clamped ends).
         strip_links: links across each crease strip (``model.build``).
         strip_rest: "folded" (default) or "half-fold" (``STRIP_RESTS``).
+        wall_contact: the crease walls' one-sided stops (``model.build``); the anneal sets them where
+            000 pressed them together.
 
     Raises:
         ParamError: ``strip_rest`` is not one of ``STRIP_RESTS``.
@@ -113,11 +116,11 @@ def deploy(p: Params, states, resolution: int = DEFAULT_RESOLUTION, annealed: bo
     if strip_rest not in STRIP_RESTS:
         raise ParamError("strip_rest", f"{strip_rest!r} is not one of {', '.join(STRIP_RESTS)}",
                          'give strip_rest="folded" (the default) or "half-fold"')
-    boom = build(p, states, resolution, strip_links=strip_links)
+    boom = build(p, states, resolution, strip_links=strip_links, wall_contact=wall_contact)
     m = boom.model
     if not annealed:
         return Deployed(boom, np.zeros(m.n_dofs), False, 0.0)
-    folded = build(p, ("000",) * len(boom.states), resolution, strip_links=strip_links)
+    folded = build(p, ("000",) * len(boom.states), resolution, strip_links=strip_links, wall_contact=wall_contact)
     strips = boom.groups["strip"][1]
     if not np.array_equal(folded.model.hinges[strips], m.hinges[strips]):
         raise GeometryError("the folded and the deployed model do not share their crease hinges")
@@ -125,6 +128,13 @@ def deploy(p: Params, states, resolution: int = DEFAULT_RESOLUTION, annealed: bo
     target = start.copy()
     target[strips] = (folded.model.hinge_rest if strip_rest == "folded"
                       else annealed_rest(boom, folded.model.hinge_rest))[strips]
+    if len(m.stops):
+        # The anneal sets the walls too: where 000 folded a crease further towards its walls than
+        # they meet (the horizontal creases, ~140 deg against 86), they were pressed into that
+        # shape, and touch again only there.
+        if not np.array_equal(folded.model.stops, m.stops):
+            raise GeometryError("the folded and the deployed model do not share their crease walls")
+        m = dataclasses.replace(m, stop_angle=np.maximum(m.stop_angle, _wrap(stop_folds(folded.model, folded.model.x0))))
     held = np.setdiff1d(m.fixed, 3 * boom.top + 2) if free_top else np.union1d(m.fixed, 3 * boom.top + 2)
     u = relax(m, start, target, held, boom.states)
     model = dataclasses.replace(m, hinge_rest=target)

@@ -39,6 +39,7 @@ class Stack:
         wall_membrane_N_per_mm: the wall band's in-plane stiffness ``E t / (1 - nu^2)``, t = t3 + t1 + t2
             (TPU base and wall), N/mm.
         wall_bending_Nmm: its bending stiffness ``E t^3 / 12 (1 - nu^2)``, N*mm.
+        wall_height_mm: from the strip's mid-plane (``t3 / 2``) up to the walls' tops (``t3 + t1 + t2``), mm.
     """
 
     membrane_N_per_mm: float
@@ -53,6 +54,7 @@ class Stack:
     wall_width_mm: float = 0.0
     wall_membrane_N_per_mm: float = 1.0
     wall_bending_Nmm: float = 1.0
+    wall_height_mm: float = 0.0
 
     def strip_bending_Nmm(self) -> float:
         """The strip's plate bending stiffness E t^3 / 12 (1 - nu^2), N*mm."""
@@ -95,6 +97,28 @@ class Stack:
         c = d_mm / self.strip_bending_Nmm() + self._walls(walls, self.wall_bending_Nmm, self.bending_Nmm)
         return 1.0 / max(c, 1e-3 * d_mm / self.strip_bending_Nmm())
 
+    def wall_contact(self, d_mm: float) -> tuple[float, float] | None:
+        """Where a crease folded with its walls inside stops, and how hard: ``(fold rad, N*mm/rad per mm)``.
+
+        The strip bends as a circular arc of its width ``d`` (``kinematics.hinge``'s strip model), so
+        the walls' inner faces, standing normal to it at its ends, are radii of the arc: their tops
+        meet when the radius ``d / rho`` comes down to the walls' height ``h`` over the strip's
+        mid-plane, at the fold ``rho_c = d / h`` (1 rad across the 1 mm inclined channel of the
+        default design, 1.5 across the 1.5 mm horizontal one). Beyond it the two panels turn about
+        the touching tops: the strip, ``h`` below, stretches (``crease_stretch``) and the two walls
+        are pressed across their width ``d3`` over their height ``t1 + t2`` above the base
+        (``E (t1 + t2) / 2 d3 (1 - nu^2)``), in series, on a lever ``h``: ``h^2 / (1/k_strip + 1/k_walls)``
+        (full-face contact: the stiff bound of a contact that starts at the walls' corners).
+        None when the design has no walls (``d3 = 0``).
+        """
+        h = self.wall_height_mm
+        above = h - self.strip_t_mm / 2  # the wall above the base, t1 + t2
+        if self.wall_width_mm <= 0 or above <= 0:
+            return None
+        e = self.strip_E_MPa / (1 - self.strip_poisson ** 2)
+        k_walls = e * above / (2 * self.wall_width_mm)
+        return d_mm / h, h * h / (1.0 / self.crease_stretch(d_mm) + 1.0 / k_walls)
+
 
 def layer_stack(p: Params) -> Stack:
     """The stiffnesses of ``p``'s stack from the materials' moduli (the facet body is ``p.nylon``)."""
@@ -111,4 +135,5 @@ def layer_stack(p: Params) -> Stack:
                  eccentricity_mm=zn - p.t3_mm / 2, strip_E_MPa=tpu.youngs_modulus_MPa,
                  strip_G_MPa=tpu.youngs_modulus_MPa / (2 * (1 + tpu.poisson_ratio)),
                  strip_poisson=tpu.poisson_ratio, strip_t_mm=p.t3_mm, wall_width_mm=p.d3_mm,
-                 wall_membrane_N_per_mm=q[0][2] * t_wall, wall_bending_Nmm=q[0][2] * t_wall ** 3 / 12)
+                 wall_membrane_N_per_mm=q[0][2] * t_wall, wall_bending_Nmm=q[0][2] * t_wall ** 3 / 12,
+                 wall_height_mm=t_wall - p.t3_mm / 2)
