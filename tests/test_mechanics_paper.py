@@ -60,7 +60,8 @@ def test_nylon_initial_stiffness_within_25_percent():
 @pytest.mark.xfail(strict=True, reason="model 22.9 N against 54.8 (-58 %): the model's pop-in does not draw on "
                    "the nylon facets' stiffness (its peak is the TPU sample's); it is set by the "
                    "annealing prestress (half of it: 77 N; the half-fold strip rest: 53.9 N, but then the "
-                   "pure-TPU 111 does not settle), docs/mechanics.md")
+                   "pure-TPU 111 does not settle; the crease walls' contact, opt-in, acts only under the default rest: 80.8 N "
+                   "at 1.78 mm but 54.1 N/mm), docs/mechanics.md")
 def test_nylon_first_peak_within_25_percent():
     doc, m = predicted("table2"), measured("Nylon_Full_expand")
     assert doc["first_limit"]["load_N"] == pytest.approx(m["peak"], rel=0.25)
