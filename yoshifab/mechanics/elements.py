@@ -336,7 +336,7 @@ def internal(model: Model, u: np.ndarray) -> tuple[float, np.ndarray, sp.csr_arr
         kvals.append(k_stop)
 
     slot, indices, indptr = model._pattern
-    dofs = np.concatenate([bar_dofs.ravel(), hinge_dofs.ravel(), stop_dofs.ravel()])
+    dofs = np.concatenate([bar_dofs.ravel(), hinge_dofs.ravel()] + ([stop_dofs.ravel()] if len(model.stops) else []))
     force = np.bincount(dofs, weights=np.concatenate(fvals), minlength=ndof) if fvals else np.zeros(ndof)
     data = np.bincount(slot, weights=np.concatenate(kvals), minlength=len(indices)) if kvals else np.zeros(0)
     K = sp.csr_array((data, indices, indptr), shape=(ndof, ndof))
