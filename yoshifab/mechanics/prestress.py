@@ -10,6 +10,8 @@ The panels keep the rest of the state they are in (the nylon is not annealed int
 ``annealed_rest`` gives the strips' rests as half their panels' fold per edge (the default takes the
 folded model's own edge angles, which turns the inclined strips over: docs/mechanics.md);
 ``crease_folds`` says how far the relaxed creases are folded against the kinematic state and their rest.
+With the walls' contact (``wall_contact=True``) the anneal also moves each crease's contact to its 000
+fold where 000 pressed the walls together (the horizontal creases).
 
 ``relax`` is the relaxation: a continuation in the rest angles (``RAMP_STEPS`` increments, doubled
 after each success up to ``MAX_RAMP``, halved on failure) with full Newton steps
