@@ -292,7 +292,7 @@ def stalled(history: list[float]) -> bool:
 
 def newton_solve(model: Model, space: Space, u_start: np.ndarray, g: np.ndarray, tol: float,
             max_iterations: int, allowed_negative: int = 0, factor: Factor | None = None,
-            line_search: bool = True) -> NewtonResult:
+            line_search: bool = True, extra=None) -> NewtonResult:
     """Newton on ``f_int(u) = g`` in ``space`` from ``u_start`` (the other DOFs stay as given).
 
     ``factor`` (a factorized tangent near ``u_start``, e.g. the last converged state's) is used while
@@ -300,15 +300,23 @@ def newton_solve(model: Model, space: Space, u_start: np.ndarray, g: np.ndarray,
     inertia and the next predictor. ``line_search=False`` takes every Newton step whole: the
     prestress relaxation (``prestress.deploy``) converges in a third of the iterations so, because
     its steps overshoot mostly along the stiff bars, which the next full step puts right, while a
-    step cut short also cuts the soft motion that it is there to make.
+    step cut short also cuts the soft motion that it is there to make. ``extra(u) -> (energy, force,
+    tangent)`` adds terms that are not elements (``contact.stack_terms``, the folded stack's contact).
     """
+    def total(v):
+        e, f, k = internal(model, v)
+        if extra is None:
+            return e, f, k
+        e2, f2, k2 = extra(v)
+        return e + e2, f + f2, (k if k2 is None else sp.csr_array(k + k2))
+
     u = u_start.copy()
     went_indefinite = False
     res_prev = np.inf
     use = factor
     extent = extent_mm(model)
     history = []
-    _, f_int, K = internal(model, u)
+    _, f_int, K = total(u)
     r = space.reduce(f_int) - g
     res = float(np.linalg.norm(r))
     for it in range(max_iterations + 1):
@@ -336,14 +344,14 @@ def newton_solve(model: Model, space: Space, u_start: np.ndarray, g: np.ndarray,
         # overshot (a stiff-and-soft model, the boom's link bars turning with its creases, swung the
         # residual up 100x every other iteration), and one secant step to the slope's zero follows.
         u_try = u + du
-        _, f_try, K_try = internal(model, u_try)
+        _, f_try, K_try = total(u_try)
         r_try = space.reduce(f_try) - g
         s0, s1 = float(r @ space.reduce(du)), float(r_try @ space.reduce(du))
         if line_search and s0 < 0.0 and abs(s1) > 0.5 * abs(s0):
             alpha = float(np.clip(s0 / (s0 - s1), 0.1, 1.0)) if s1 != s0 else 1.0
             if alpha < 1.0:
                 u_try = u + alpha * du
-                _, f_try, K_try = internal(model, u_try)
+                _, f_try, K_try = total(u_try)
                 r_try = space.reduce(f_try) - g
         res_try = float(np.linalg.norm(r_try))
         u, f_int, K, r, res = u_try, f_try, K_try, r_try, res_try

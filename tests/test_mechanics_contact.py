@@ -1,0 +1,141 @@
+"""The compression test's contacts (yoshifab.mechanics.contact) against closed forms.
+
+A bar pressed onto a one-sided plate and let go (its load is the bar's, then zero once the plate
+leaves it: it lifts off at zero load); a two-bar snap-through truss pressed through a soft spring
+by a one-sided plate, which loses its equilibrium at the spring-and-truss path's snap-back and jumps
+at constant plate travel to the far branch, where the closed form puts it; the folded stack's
+penalty against its own closed form.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from yoshifab.errors import ParamError
+from yoshifab.mechanics import contact
+from yoshifab.mechanics.elements import Model, internal
+
+
+def _bar_model(k=40.0, L=10.0):
+    """A vertical bar, its foot held, its head free along z only (the plate's node)."""
+    x0 = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, L]])
+    return Model(x0, [[0, 1]], [k], np.zeros((0, 4)), [], [], fixed=[0, 1, 2, 3, 4])
+
+
+def test_bar_pressed_onto_a_plate_and_let_go():
+    """Load k s while pressed (s > 0), then the plate leaves the bar: zero load, the bar at rest."""
+    k = 40.0
+    m = _bar_model(k)
+    travel = np.r_[np.linspace(0.1, 1.0, 10), np.linspace(0.9, -0.5, 15)]
+    r = contact.plate_stroke(m, [1], np.zeros(6), travel)
+    assert r.converged and r.stopped is None and not r.jumps
+    d, F = r.displacement_mm, r.load_N
+    np.testing.assert_allclose(F, k * np.maximum(d, 0.0), atol=1e-9 * k)
+    lifted = d < -1e-12
+    assert lifted.any() and np.all(r.contacts[lifted] == 0) and np.all(r.contacts[d > 1e-12] == 1)
+    # Lifted off, the bar is at its rest length (not pulled up with the plate).
+    np.testing.assert_allclose(r.u[lifted][:, 5], 0.0, atol=1e-12)
+    assert F.min() >= 0.0
+
+
+def _truss(a=10.0, h=3.0, k=100.0, ks=1.0, Ls=30.0):
+    """Supports A, B; apex C (free along z); cap D (free along z) on a soft spring above C."""
+    x0 = np.array([[-a, 0, 0], [a, 0, 0], [0, 0, h], [0, 0, h + Ls]], float)
+    fixed = list(range(6)) + [6, 7, 9, 10]
+    return Model(x0, [[0, 2], [1, 2], [2, 3]], [k, k, ks], np.zeros((0, 4)), [], [], fixed=fixed)
+
+
+def test_snap_through_truss_under_a_one_sided_plate_jumps_to_the_far_branch():
+    """The path d(w) = w + F(w)/ks turns back at w1 (dF/dw = -ks); the plate, past it, finds no
+    equilibrium near, and the boom jumps at d* = d(w1) to w2 > w1 with d(w2) = d*: its load F(w2)."""
+    a, h, k, ks = 10.0, 3.0, 100.0, 1.0
+    L0 = np.hypot(a, h)
+
+    def F(w):  # the truss's load on its apex, up, as the apex goes down by w
+        L = np.hypot(a, h - w)
+        return 2 * k * (L0 - L) * (h - w) / L
+
+    def dF(w, e=1e-6):
+        return (F(w + e) - F(w - e)) / (2 * e)
+
+    w1 = brentq(lambda w: dF(w) + ks, 0.01, h)   # the snap-back of the spring-and-truss path
+    d_star = w1 + F(w1) / ks
+    w2 = brentq(lambda w: w + F(w) / ks - d_star, 2 * h, 4 * h)
+    m = _truss(a, h, k, ks)
+    travel = np.arange(0.25, d_star + 3.0, 0.25)
+    r = contact.plate_stroke(m, [3], np.zeros(12), travel, tol=1e-11, cutbacks=12)
+    assert r.converged and len(r.jumps) == 1
+    jump = r.jumps[0]
+    # Cut steps put the jump within 0.25 / 2^12 mm past the snap-back.
+    assert jump["displacement_mm"] == pytest.approx(d_star, abs=1e-4)
+    # The state jumped from is the last one reached, within sqrt(2 * 6e-5 / |d''|) ~ 3e-3 mm of w1.
+    assert jump["load_N"] == pytest.approx(F(w1), abs=0.01)
+    assert jump["to_load_N"] == pytest.approx(F(w2), rel=1e-3)
+    assert jump["to_load_N"] < 0.6 * jump["load_N"]  # a pop-in: the load drops by 49 %
+    # Every state on both branches is the closed form's: the apex at w, the load F(w), d = w + F/ks.
+    w = -r.u[:, 8]
+    np.testing.assert_allclose(r.load_N, F(w), rtol=1e-7, atol=1e-7)
+    np.testing.assert_allclose(r.displacement_mm, w + r.load_N / ks, atol=1e-7)
+    assert r.load_N.min() >= 0.0
+    assert np.all(w[r.displacement_mm > d_star + 1e-3] > 2 * h)
+
+
+def test_truss_with_a_stiff_spring_is_followed_without_a_jump():
+    """A spring stiffer than the truss's steepest fall: the plate-controlled path has no snap-back;
+    where the truss's load would turn into a pull (w > h), the cap lifts off and the truss snaps
+    through by itself to its mirror image (w = 2 h), at zero load."""
+    a, h, k, ks = 10.0, 3.0, 100.0, 500.0
+    m = _truss(a, h, k, ks)
+    r = contact.plate_stroke(m, [3], np.zeros(12), np.arange(0.2, 7.0, 0.2), tol=1e-11)
+    assert r.converged
+    w = -r.u[:, 8]
+    assert r.load_N.min() >= 0.0
+    # The truss crossed over (a jump, the cap lifted) and stands inverted under no load until caught.
+    assert any(j["to_load_N"] == 0.0 for j in r.jumps)
+    free = r.contacts == 0
+    assert free.any()
+    np.testing.assert_allclose(w[free], 2 * h, atol=1e-6)
+
+
+def test_folded_stack_penalty_against_its_closed_form():
+    """Energy k/2 min(0, gap)^2 per module; force and tangent its exact derivatives."""
+    from types import SimpleNamespace
+
+    # Two modules, one node per ring, on a line: ring z = 0, 10, 20; folded height 4.
+    x0 = np.array([[0, 0, 0.0], [0, 0, 10.0], [0, 0, 20.0]])
+    m = Model(x0, [[0, 1], [1, 2]], [1.0, 1.0], np.zeros((0, 4)), [], [], fixed=[0, 1, 2])
+    boom = SimpleNamespace(model=m, states=("111", "111"), height_mm=20.0, bottom=np.array([0]),
+                           top=np.array([2]))
+    st = contact.folded_stack(boom, 4.0, k_N_per_mm=1000.0)
+    np.testing.assert_allclose(st.rest_mm, [10.0, 10.0])
+    u = np.zeros(9)
+    u[5], u[8] = -7.0, -13.0        # module 0: 3 mm tall (1 mm into the stack); module 1: 4 mm (touching)
+    np.testing.assert_allclose(st.gaps_mm(u), [-1.0, 0.0])
+    e, f, K = contact.stack_terms(st, u)
+    assert e == pytest.approx(0.5 * 1000.0)
+    np.testing.assert_allclose(f[[2, 5, 8]], [1000.0, -1000.0, 0.0])
+    np.testing.assert_allclose(K.toarray()[np.ix_([2, 5], [2, 5])], [[1000.0, -1000.0], [-1000.0, 1000.0]])
+    assert contact.stack_terms(st, np.zeros(9))[2] is None
+
+
+def test_stroke_rejects_an_empty_travel():
+    with pytest.raises(ParamError, match="travel_mm"):
+        contact.plate_stroke(_bar_model(), [1], np.zeros(6), [])
+
+
+def test_minimize_leaves_a_saddle_for_a_stable_state():
+    """The truss held flat (w = h, an unstable equilibrium at zero load) descends to a stable one."""
+    a, h, k = 10.0, 3.0, 100.0
+    x0 = np.array([[-a, 0, 0], [a, 0, 0], [0, 0, h]], float)
+    m = Model(x0, [[0, 2], [1, 2]], [k, k], np.zeros((0, 4)), [], [], fixed=list(range(6)) + [6, 7])
+    from yoshifab.mechanics.newton import Space
+    from yoshifab.mechanics.elements import free_dofs
+
+    u = np.zeros(9)
+    u[8] = -h
+    assert np.linalg.norm(internal(m, u)[1][8]) < 1e-9      # an equilibrium (the flat truss)
+    d = contact.minimize(m, Space(9, free_dofs(m)), u)
+    assert d.converged
+    assert abs(d.u[8]) == pytest.approx(0.0, abs=1e-6) or d.u[8] == pytest.approx(-2 * h, abs=1e-6)

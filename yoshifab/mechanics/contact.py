@@ -1,0 +1,430 @@
+"""Contact in the compression test: the plates, the folded stack, and the stroke under the moving plate.
+
+The real test presses the boom between two flat plates, the top one moving down at a fixed speed; the
+boom stands on the bottom one and may lift off the top one (the load is never a pull), and its modules
+fold until their facets stack. Here:
+
+* **the top plate** is a plane at ``z = z0 - s`` (``s`` its travel, the control parameter) against
+  the top ring's nodes, one-sided: an **active set** (``plate_stroke``). A node in contact has its
+  ``z`` prescribed at the plane (its reaction is the plate's load on it); a node whose reaction turns
+  into a pull is released, a free node that reaches the plane is caught. An active set, not a
+  penalty, because while every node touches the plate it is exactly the old displacement control of
+  the ring (the first peak does not move), and no penalty stiffness has to be chosen against the
+  boom's stiff link bars. The ring starts seated: each of its nodes touches the plate at its height
+  in the starting state (the relaxed ring is uneven by ~0.03 mm; the print's ring is one flat part
+  and the measured curves start with a ~0.4 mm seating toe, which is where that is taken up). The
+  ring's ``x, y`` stay held throughout (the plates hold the rings by
+  friction while they touch; a ring that lifts off keeps its place in the model, an approximation
+  that only matters while the load is zero). The bottom ring is held (it never lifts: the load
+  presses it down).
+* **the folded stack** (``folded_stack``, ``stack_terms``): a module cannot shorten below its folded
+  height (the kinematic 000 height, 11.03 mm for the default design), the contact of its stacked
+  facets; a penalty on the mean height of each module (between the mean ``z`` of the rings that bound
+  it), a plane-against-ring contact per module. A penalty here because the contact is between two
+  moving rings (no single DOF to prescribe); it acts only once a module is folded.
+* **across a pop-in** (``minimize``): a quasi-static test really jumps where the equilibrium it
+  followed ends (a snap-back of the boom under a held plate) or turns unstable (a bifurcation): the
+  step then minimizes the total potential at the new plate position (Newton on the potential, its
+  tangent shifted to positive definite while it is not, an Armijo line search on the energy, and a step
+  along the tangent's negative mode at a saddle), so it lands in the nearest *stable* equilibrium
+  downhill, which is what a damped dynamic jump reaches, without integrating the dynamics (the drop's
+  path through time is not asked for, only where it lands and the load there).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import ParamError
+from .elements import Model, bar_lengths, dihedral, free_dofs, internal
+from .newton import Factor, Space, extent_mm, floor_N, newton_solve, softest_mode
+from .paths import GROWTH
+
+__all__ = ["FoldedStack", "Stroke", "folded_stack", "minimize", "plate_stroke", "stack_terms"]
+
+#: The folded stack's penalty, N/mm of a module's mean height below its folded height: ~100x the
+#: deployed boom's axial stiffness (~40 N/mm), so a module folded under 100 N sinks ~0.01 mm into it.
+STACK_N_PER_MM = 5000.0
+
+#: A contact node's reaction (N) above which it is pulling on the plate (released), and a free node's
+#: height above the plate (mm) at which it has reached it (caught): rounding, not physics.
+PULL_N = 1e-7
+TRACE = None
+REACH_MM = 1e-9
+
+
+@dataclass(frozen=True)
+class FoldedStack:
+    """The folded-stack contact of a boom: module ``k`` spans rings ``k`` and ``k + 1``.
+
+    Attributes:
+        heights: (M, 3N) sparse rows ``a_k`` with ``a_k . u`` the change of module k's mean height, mm.
+        rest_mm: (M,) each module's mean height in the reference state, mm.
+        folded_mm: the folded (stacked) height of a module, mm.
+        k_N_per_mm: the penalty stiffness.
+    """
+
+    heights: sp.csr_array
+    rest_mm: np.ndarray
+    folded_mm: float
+    k_N_per_mm: float = STACK_N_PER_MM
+
+    def gaps_mm(self, u: np.ndarray) -> np.ndarray:
+        """(M,) each module's height above its folded height, mm (negative: pressed into the stack)."""
+        return self.rest_mm + self.heights @ u - self.folded_mm
+
+
+def folded_stack(boom, folded_mm: float, k_N_per_mm: float = STACK_N_PER_MM) -> FoldedStack:
+    """The folded-stack contact of ``boom`` (a ``model.Boom``), modules folded at ``folded_mm`` each.
+
+    The rings are the base ground nodes, the nodes within a fifth of a module's height of each
+    interface between modules (the horizontal creases there and their strip ends), and the top ground
+    nodes; a module's height is the difference of its two rings' mean ``z``.
+    """
+    m = boom.model
+    M = len(boom.states)
+    H = boom.height_mm / M
+    z = m.x0[:, 2]
+    rings = [np.asarray(boom.bottom)]
+    rings += [np.flatnonzero(np.abs(z - k * H) < 0.2 * H) for k in range(1, M)]
+    rings.append(np.asarray(boom.top))
+    rows, cols, vals = [], [], []
+    rest = np.empty(M)
+    for k in range(M):
+        lo, hi = rings[k], rings[k + 1]
+        rows += [k] * (len(lo) + len(hi))
+        cols += list(3 * hi + 2) + list(3 * lo + 2)
+        vals += [1.0 / len(hi)] * len(hi) + [-1.0 / len(lo)] * len(lo)
+        rest[k] = z[hi].mean() - z[lo].mean()
+    A = sp.csr_array((vals, (rows, cols)), shape=(M, m.n_dofs))
+    return FoldedStack(A, rest, float(folded_mm), float(k_N_per_mm))
+
+
+def stack_terms(stack: FoldedStack, u: np.ndarray):
+    """The folded stack's penalty at ``u``: ``(energy N mm, force (3N,) N, tangent or None)``.
+
+    Energy ``k/2 min(0, gap)^2`` per module; the tangent is ``k a a^T`` for each module pressed into
+    its stack (None when none is, so the elements' tangent keeps its sparsity).
+    """
+    g = stack.gaps_mm(u)
+    pressed = g < 0.0
+    n = stack.heights.shape[1]
+    if not pressed.any():
+        return 0.0, np.zeros(n), None
+    k = stack.k_N_per_mm
+    A = stack.heights[pressed]
+    gp = g[pressed]
+    f = k * (A.T @ gp)
+    K = k * (A.T @ A)
+    return 0.5 * k * float(gp @ gp), np.asarray(f).reshape(-1), sp.csr_array(K)
+
+
+def energy(model: Model, u: np.ndarray, stack: FoldedStack | None = None) -> float:
+    """The total potential at ``u`` (no external work: the plates' loads are reactions), N mm."""
+    x = model.x0 + u.reshape(-1, 3)
+    e = 0.5 * float(model.bar_k @ (bar_lengths(x, model.bars) - model.bar_rest_mm) ** 2)
+    if len(model.hinges):
+        e += 0.5 * float(model.hinge_k @ (dihedral(x, model.hinges) - model.hinge_rest) ** 2)
+    if stack is not None:
+        g = np.minimum(stack.gaps_mm(u), 0.0)
+        e += 0.5 * stack.k_N_per_mm * float(g @ g)
+    return e
+
+
+def _total(model, u, stack):
+    e, f, K = internal(model, u)
+    if stack is None:
+        return e, f, K
+    e2, f2, K2 = stack_terms(stack, u)
+    return e + e2, f + f2, (K if K2 is None else sp.csr_array(K + K2))
+
+
+@dataclass(frozen=True)
+class Descent:
+    """Where ``minimize`` ended."""
+
+    u: np.ndarray
+    converged: bool
+    iterations: int
+    factor: Factor | None
+
+
+def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | None = None, tol: float = 1e-9,
+             max_iterations: int = 400, max_move_mm: float = 1.0) -> Descent:
+    """The nearest stable equilibrium downhill of ``u`` in ``space`` (the other DOFs as given).
+
+    Newton on the total potential: where the tangent is not positive definite it is shifted by
+    ``mu diag(K)`` (``mu`` raised tenfold until it is), so each step goes down; an Armijo line search
+    on the energy takes the step, no longer than ``max_move_mm`` at any DOF (a jump crosses the
+    energy landscape in short steps, not one long one into a far valley); at a stationary point that
+    is not a minimum (a saddle: the tangent has a negative pivot) it steps along the softest mode,
+    downhill, and goes on. Converged: the residual at the tolerance and the tangent positive definite.
+    """
+    u = u.copy()
+    extent = extent_mm(model)
+    e = energy(model, u, stack)
+    mu_last = 1e-5
+    for it in range(max_iterations + 1):
+        _, f, K = _total(model, u, stack)
+        g = space.reduce(f)
+        res = float(np.linalg.norm(g))
+        fac = space.factorize(K)
+        small = res <= tol * max(float(np.linalg.norm(f)), 1e-12) + floor_N(K, extent + float(np.abs(u).max()))
+        stable = fac.lu is not None and not fac.singular and fac.negative == 0
+        if small and stable:
+            return Descent(u, True, it, fac)
+        if it == max_iterations:
+            break
+        if stable:
+            du = -fac.solve(g)
+        elif small:
+            # A saddle: leave it along its negative mode, whichever way is downhill.
+            lam, mode = softest_mode(fac)
+            if mode is None:
+                break
+            du = 1e-3 * max_move_mm * mode / np.abs(mode).max()
+            if energy(model, u - space.expand(du), stack) < energy(model, u + space.expand(du), stack):
+                du = -du
+        else:
+            diag = K.diagonal()
+            # Start a decade below the last shift that worked: the landscape changes slowly.
+            mu, shifted = max(mu_last * 0.1, 1e-6), None
+            while mu < 1e3:
+                shifted = space.factorize(sp.csr_array(K + sp.diags_array(mu * np.abs(diag) + 1e-12, format="csr")))
+                if shifted.lu is not None and not shifted.singular and shifted.negative == 0:
+                    break
+                mu *= 10.0
+            else:
+                break
+            mu_last = mu
+            du = -shifted.solve(g)
+        big = float(np.abs(du).max())
+        if big > max_move_mm:
+            du *= max_move_mm / big
+        slope = float(g @ du)
+        alpha = 1.0
+        for _ in range(30):
+            trial = u + space.expand(alpha * du)
+            e_try = energy(model, trial, stack)
+            if e_try <= e + 1e-4 * alpha * min(slope, 0.0) + 1e-13 * abs(e):
+                break
+            alpha *= 0.5
+        else:
+            break
+        u, e = trial, e_try
+        if TRACE is not None:
+            TRACE.append((it, e, res, fac.negative, alpha, float(np.abs(du).max()), mu_last))
+    return Descent(u, False, it, None)
+
+
+@dataclass(frozen=True)
+class Stroke:
+    """A plate-controlled stroke: the top plate's travel, the load it carries, and what happened.
+
+    Attributes:
+        displacement_mm: (S,) the plate's travel from the start, mm, at every state reached: the steps
+            asked for, the cut steps before a jump, and each jump's landing (at the same travel as the
+            state it jumped from: the drop a machine records).
+        load_N: (S,) the plate's load (>= 0: the sum of the contact nodes' reactions), N.
+        contacts: (S,) how many top-ring nodes touch the plate.
+        stack_gaps_mm: (S, M) each module's height above its folded height (empty without a stack).
+        jumps: each step across which the equilibrium followed ended and the boom jumped to another
+            (a pop-in): ``{"displacement_mm", "load_N" (before), "to_load_N" (after), "step"}``.
+        u: (S, 3N) the states.
+        converged: the stroke was followed to its end.
+        stopped: why it ended early, if it did.
+        iterations: Newton (or descent) iterations over the whole stroke.
+    """
+
+    displacement_mm: np.ndarray
+    load_N: np.ndarray
+    contacts: np.ndarray
+    stack_gaps_mm: np.ndarray
+    jumps: list
+    u: np.ndarray
+    converged: bool
+    stopped: str | None
+    iterations: int
+
+
+def _jump(model, c, u, f, active, s_new, stack, tol):
+    """Where the boom lands when the plate reaches ``s_new`` and the state ``u`` has no equilibrium
+    nearby: ``minimize`` with the active set corrected until it holds; (u, f, active, factor,
+    iterations) or None."""
+    act = active | (c.z0 + u[c.dofs] > c.z_plate0 - s_new)
+    its = 0
+    for _ in range(2 * len(c.nodes) + 2):
+        desc = minimize(model, c.space(act), c.place(u, act, s_new), stack, tol)
+        its += desc.iterations
+        if not desc.converged:
+            return None
+        _, f_new, _ = _total(model, desc.u, stack)
+        nxt = c.update(desc.u, f_new, act, s_new)
+        if nxt is None:
+            return desc.u, f_new, act, desc.factor, its
+        u, act = desc.u, nxt
+    return None
+
+
+class _Contact:
+    """The plate's active set and the solve spaces it makes (one per set, each keeping its order)."""
+
+    def __init__(self, model: Model, nodes: np.ndarray, seated: np.ndarray):
+        self.model, self.nodes = model, np.asarray(nodes, dtype=np.int64)
+        self.dofs = 3 * self.nodes + 2
+        self.z0 = model.x0[self.nodes, 2]
+        # Each node's contact level at the start: the ring seated on the plate (see plate_stroke).
+        self.z_plate0 = np.asarray(seated, dtype=float)
+        self.free = free_dofs(model)
+        self.spaces: dict[bytes, Space] = {}
+
+    def space(self, active: np.ndarray) -> Space:
+        key = active.tobytes()
+        if key not in self.spaces:
+            self.spaces[key] = Space(self.model.n_dofs, np.setdiff1d(self.free, self.dofs[active]))
+        return self.spaces[key]
+
+    def place(self, u: np.ndarray, active: np.ndarray, s: float) -> np.ndarray:
+        u = u.copy()
+        u[self.dofs[active]] = self.z_plate0[active] - s - self.z0[active]
+        return u
+
+    def update(self, u: np.ndarray, f: np.ndarray, active: np.ndarray, s: float) -> np.ndarray | None:
+        """The active set corrected at a solved state (None when it already holds): pulling nodes
+        released, free nodes that reached the plate caught."""
+        pull = active & (f[self.dofs] > PULL_N)
+        above = ~active & (self.z0 + u[self.dofs] > self.z_plate0 - s + REACH_MM)
+        if not pull.any() and not above.any():
+            return None
+        new = active.copy()
+        if pull.any():
+            # Release the node pulling hardest only: releasing one redistributes the others' loads.
+            new[np.flatnonzero(pull)[np.argmax(f[self.dofs][pull])]] = False
+        new |= above
+        return new
+
+    def load(self, f: np.ndarray, active: np.ndarray) -> float:
+        return float(-f[self.dofs][active].sum())
+
+
+def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: FoldedStack | None = None,
+                 tol: float = 1e-9, max_iterations: int = 25, cutbacks: int = 4, progress=None) -> Stroke:
+    """Follow the top plate through ``travel_mm`` (its travel at each step, mm, from ``u0``'s contact).
+
+    Each step solves the equilibrium at the plate's new position from the last state (Newton, its
+    reached state checked stable, the active set corrected until no node pulls and none passes the
+    plate); a step that fails is cut in half up to ``cutbacks`` times; where even the shortest fails
+    (the equilibrium followed has ended, or turned unstable) the boom jumps: ``minimize`` at that
+    plate position, recorded in ``jumps``.
+
+    Args:
+        model: the bar-and-hinge model; the plate nodes' ``z`` must be free, their ``x, y`` held.
+        plate_nodes: the nodes the plate touches (the top ring), all in contact at ``u0``.
+        u0: the starting equilibrium (e.g. the relaxed, prestressed boom, free of load).
+        travel_mm: the plate's travel at each recorded step, mm (increasing: pressing; may decrease).
+        stack: the folded stack's contact, or None.
+        tol, max_iterations: Newton's tolerance and iterations per step.
+        cutbacks: halvings of a failing step before it is taken as a jump.
+        progress: optional callable(fraction).
+    """
+    travel = np.asarray(travel_mm, dtype=float).reshape(-1)
+    if travel.size == 0 or not np.all(np.isfinite(travel)):
+        raise ParamError("travel_mm", "must be a non-empty list of finite plate positions", "give e.g. [0.1, 0.2]")
+    nodes = np.asarray(plate_nodes, dtype=np.int64)
+    c = _Contact(model, nodes, model.x0[nodes, 2] + u0[3 * nodes + 2])
+    extra = None if stack is None else (lambda v: stack_terms(stack, v))
+    active = np.ones(len(nodes), dtype=bool)
+    u = c.place(u0, active, 0.0)
+    _, f, _ = _total(model, u, stack)
+    out_d, out_F, out_n, out_g, out_u, jumps = [0.0], [c.load(f, active)], [int(active.sum())], [], [u.copy()], []
+    gaps = (lambda v: stack.gaps_mm(v)) if stack is not None else (lambda v: np.zeros(0))
+    out_g.append(gaps(u))
+    s, iterations = 0.0, 0
+    last = None            # (factor, tangent, active set) of the last state reached, for the predictor
+    step_ref = None        # (|du|, dh) of the last continuous step, for the continuity check
+
+    def solve(u, act, s_new):
+        """Newton at plate travel s_new from the state u, the active set corrected; (u, f, act) or None.
+
+        The first solve starts from the tangent predictor (the free DOFs following the plate's move as
+        the last tangent says) and must stay on the branch: corrected by under half the predictor's
+        move, and moving at most ``GROWTH`` times as far as the last step for its size (otherwise
+        Newton went to another branch: a jump that the descent must find, not a step).
+        """
+        nonlocal iterations
+        space = c.space(act)
+        u_pred = c.place(u, act, s_new)
+        factor = None
+        if last is not None and np.array_equal(last[2], act) and last[0].lu is not None:
+            factor = last[0]
+            delta = u_pred - u
+            u_pred = u_pred - space.expand(factor.solve(space.reduce(last[1] @ delta)))
+        first = True
+        for _ in range(2 * len(nodes) + 2):
+            r = newton_solve(model, space, u_pred, np.zeros(space.size), tol, max_iterations, factor=factor,
+                             extra=extra)
+            iterations += r.iterations
+            if not r.converged or r.end_unstable:
+                return None
+            if first:
+                moved = float(np.linalg.norm(u_pred - u))
+                if np.linalg.norm(r.u - u_pred) > 0.5 * moved + 1e-12 * (1 + np.linalg.norm(u)):
+                    return None
+                if step_ref is not None and (np.linalg.norm(r.u - u)
+                                             > GROWTH * step_ref[0] * abs(s_new - s) / step_ref[1] + 1e-12):
+                    return None
+                first = False
+            new = c.update(r.u, r.f_int, act, s_new)
+            if new is None:
+                return r.u, r.f_int, act, r.factor, r.K
+            act, factor = new, None
+            space = c.space(act)
+            u_pred = c.place(r.u, act, s_new)
+        return None
+
+    def record():
+        out_d.append(float(s)), out_F.append(c.load(f, active)), out_n.append(int(active.sum()))
+        out_g.append(gaps(u)), out_u.append(u.copy())
+
+    stopped = None
+    for k, target in enumerate(travel):
+        h = target - s
+        h_min = abs(h) * 2.0**-cutbacks
+        while abs(target - s) > 1e-12 * max(1.0, abs(target)):
+            h = np.sign(target - s) * min(abs(h), abs(target - s))
+            got = solve(u, active, s + h)
+            if got is not None:
+                u_new, f, act_new, fac, K = got
+                step_ref = (float(np.linalg.norm(u_new - u)), abs(h)) if np.array_equal(act_new, active) else None
+                u, active, s = u_new, act_new, s + h
+                last = (fac, K, active)
+                h *= 2.0  # grow back after a cut, up to what is left of the step
+                record()
+                continue
+            if abs(h) > h_min * (1 + 1e-9):
+                h *= 0.5
+                continue
+            # The equilibrium followed has ended (or turned unstable): the boom jumps.
+            landed = _jump(model, c, u, f, active, s + h, stack, tol)
+            if landed is None:
+                stopped = (f"the jump at plate travel {s + h:.4g} mm (load {c.load(f, active):.4g} N) found "
+                           "no stable equilibrium (the descent did not converge)")
+                break
+            before = c.load(f, active)
+            u, f, active, fac, its = landed
+            iterations += its
+            s += h
+            _, _, K = _total(model, u, stack)
+            last, step_ref = (fac, K, active), None
+            jumps.append({"displacement_mm": float(s), "load_N": float(before), "to_load_N": c.load(f, active),
+                          "step": len(out_d)})
+            record()
+        if stopped:
+            break
+        if progress:
+            progress((k + 1) / len(travel))
+    return Stroke(np.asarray(out_d), np.asarray(out_F), np.asarray(out_n), np.asarray(out_g), jumps,
+                  np.asarray(out_u), stopped is None, stopped, iterations)
