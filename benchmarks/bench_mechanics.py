@@ -2,15 +2,15 @@
 
     python benchmarks/bench_mechanics.py            # speed figures, and docs/mechanics-resolution.png
     python benchmarks/bench_mechanics.py --compression-chart   # docs/mechanics-compression.png
-    python benchmarks/bench_mechanics.py --whole-stroke        # arc length along the whole stroke (~30 s)
+    python benchmarks/bench_mechanics.py --whole-stroke        # the whole compression stroke, both samples
 
 Prints: the linear table of all 8 states of one design by the fast path (budget 20 ms), a
 metrics-only sweep's stiffness columns (budget >= 1,000 cases/s on one core), and the 3-module
 compression to its first peak (budget 2 s), as CPU time (user + sys: the machine may be shared) and
 the wall clock's median of 3, the relaxed state made afresh each run; then the resolution study: the
 111 boom's linear axial and bending stiffness at resolutions 1..4 against the finest, with the build
-+ solve time of each. ``--whole-stroke``: how far arc length follows the compression in ~30 s of CPU
-(budget: the whole stroke, ~68 mm, in 30 s), and where it turns.
++ solve time of each. ``--whole-stroke``: the compression over the whole stroke (70 mm) for both
+samples, its CPU time (budget 30 s), pop-ins and folded stroke against the measured ones.
 """
 
 from __future__ import annotations
@@ -70,14 +70,17 @@ def speed() -> None:
     t = best(lambda: linear.fast_stiffness(p, cases), repeat=3)
     print(f"sweep stiffness columns (111, axial/bending and per gram): {n / t:,.0f} cases/s (budget 1,000)")
     from yoshifab.mechanics import prestress
-    from yoshifab.mechanics.solvers import displacement_control
+    from yoshifab.mechanics.contact import folded_stack, plate_stroke
 
     def relax():
         prestress.forget_deployed()  # made afresh: the figure is a first test's, not a memo's
         return prestress.deploy(p, ("111",) * 3)
 
     def to_peak(dep):
-        return displacement_control(dep.boom.model, 3 * dep.boom.top + 2, -0.7, 7, u0=dep.u)
+        # As the compression document runs it: the plate a one-sided contact, the folded stack on.
+        folded = build(p, ("000",) * 3).height_mm / 3
+        return plate_stroke(dep.boom.model, dep.boom.top, dep.u, np.arange(1, 8) * 0.1,
+                            stack=folded_stack(dep.boom, folded))
 
     c_dep, w_dep, dep = timed(relax)
     c_path, w_path, path = timed(lambda: to_peak(dep))
@@ -90,30 +93,34 @@ def speed() -> None:
           f"({doc['reached_mm']:.2f} mm): {c:.2f} s CPU, wall {w:.2f} s (median of 3)")
 
 
-def whole_stroke(arcs: int = 550) -> None:
-    """Arc length along the 3-module compression (the top ring's plate pushed by its force) for
-    ``arcs`` arcs (about 30 s of CPU here): how far it gets, where it turns, and where a
-    displacement-controlled machine (``controlled_response``) would be."""
-    from yoshifab.mechanics.prestress import deploy
-    from yoshifab.mechanics.solvers import arc_length, controlled_response
+def whole_stroke(stroke_mm: float = 70.0) -> None:
+    """The 3-module compression over the whole stroke (``loadtests.compression``: the plate a
+    one-sided contact, each pop-in a jump to the nearest stable state, the folded stack's contact) for
+    both samples: CPU time (budget 30 s each), the pop-ins, the last one and the stroke at which the
+    sample is folded against the measured ones, or where and why the stroke stopped."""
+    from yoshifab.mechanics import prestress
+    from yoshifab.params import load_profile, make_params
 
-    p = default_params()
-    c0 = cpu_s()
-    dep = deploy(p, ("111",) * 3)
-    m, ctrl = dep.boom.model, 3 * dep.boom.top + 2
-    f = np.zeros(m.n_dofs)
-    f[ctrl] = -1.0 / len(ctrl)
-    path = arc_length(m, f, f.copy(), d_max_mm=70.0, steps=700, max_steps=arcs, u0=dep.u, plate=ctrl, tol=1e-7)
-    d = np.asarray(path.displacement_mm)
-    r = controlled_response(path)
-    print(f"arc length, {cpu_s() - c0:.1f} s CPU: {len(d) - 1} arcs, plate travel reached {d.max():.2f} mm "
-          f"of the ~68 mm stroke (last {d[-1]:.2f} mm, {path.load_N[-1]:.1f} N); lowest load {path.load_N.min():.1f} N")
-    print("  load maxima:", ", ".join(f"{x['load_N']:.1f} N at {x['displacement_mm']:.2f} mm" for x in path.limits))
-    print("  snap-backs:", ", ".join(f"{x['displacement_mm']:.2f} mm" for x in path.snap_backs))
-    print(f"  a displacement-controlled machine along it reaches {r.displacement_mm.max():.2f} mm, jumps at "
-          + ", ".join(f"{j['displacement_mm']:.2f} mm ({j['from_load_N']:.1f} -> {j['to_load_N']:.1f} N)"
-                      for j in r.jumps))
-    print("  stopped:", path.stopped)
+    measured = {"table2": (10, 67.9), "table2-tpu": (7, 59.7)}
+    for profile in ("table2", "table2-tpu"):
+        prestress.forget_deployed()
+        c0 = cpu_s()
+        doc = loadtests.compression(make_params(load_profile(profile)), stroke_mm=stroke_mm)
+        cpu = cpu_s() - c0
+        pops, (n_meas, last_meas) = doc["snap_throughs"], measured[profile]
+        F = np.asarray(doc["curve"]["load_N"])
+        print(f"{profile}: whole stroke ({stroke_mm:g} mm asked) {cpu:.1f} s CPU (budget 30 s), "
+              f"reached {doc['reached_mm']:.2f} mm in {len(F) - 1} states, {len(doc['jumps'])} jumps; "
+              f"lowest load {F.min():.3g} N")
+        fl = doc["first_limit"]
+        print(f"  first limit {fl['load_N']:.2f} N at {fl['displacement_mm']:.3f} mm; "
+              f"{len(pops)} pop-ins (measured {n_meas}): "
+              + ", ".join(f"{x['load_N']:.1f} N at {x['displacement_mm']:.2f} mm" for x in pops))
+        last = doc["last_pop_in_mm"]
+        print(f"  last pop-in {last if last is None else round(last, 2)} mm, folded at "
+              f"{doc['folded_at_mm']} mm (measured last pop-in {last_meas} mm); modules above their folded "
+              f"height at the end: {', '.join(f'{g:.2f}' for g in doc['module_gaps_mm'])} mm")
+        print("  stopped:", doc["stopped"])
 
 
 def resolution(out: Path) -> None:

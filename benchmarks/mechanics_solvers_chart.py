@@ -5,9 +5,12 @@ rise 2 mm, bars 100 N/mm, spring 1 N/mm, 20 mm long), loaded and measured at the
 closed form is d = w + F(w) / ks with F(w) = 2 k (L0 - L) (h - w) / L: the load has a maximum (load
 control stops there) and the displacement turns back (a snap-back: displacement control stops there);
 arc length follows the whole curve; the dashed line is what a displacement-controlled machine records
-along it (``controlled_response``: the load drops at constant d where the path snaps back). Panel 2 is
+along it (``controlled_response``: the load drops at constant d where the path snaps back); the plate
+(``contact.plate_stroke``: the spring's top pressed by a one-sided plate, moved in steps) jumps there
+to the far branch (dotted: the drop), where the closed form puts it, and never pulls. Panel 2 is
 the same three solvers on the 3-module compression test of the printed boom (``prestress.deploy``:
-111, annealing prestress, the top ring on one rigid plate), minutes rather than seconds (``--no-boom``
+111, annealing prestress, the top ring on one rigid plate; the one-sided plate as the compression
+document runs it), minutes rather than seconds (``--no-boom``
 skips it).
 
 Run: ``python benchmarks/mechanics_solvers_chart.py [--out docs/mechanics-solvers.png]``.
@@ -24,12 +27,23 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from yoshifab.mechanics.contact import folded_stack, plate_stroke  # noqa: E402
 from yoshifab.mechanics.elements import Model  # noqa: E402
 from yoshifab.mechanics.solvers import (arc_length, controlled_response, displacement_control,  # noqa: E402
                                         load_control)
 
 A_MM, H_MM, K_BAR, KS, SPRING_MM = 10.0, 2.0, 100.0, 1.0, 20.0
-COLOURS = {"load control": "#d62728", "displacement control": "#1f77b4", "arc length": "#2ca02c"}
+COLOURS = {"load control": "#d62728", "displacement control": "#1f77b4", "arc length": "#2ca02c",
+           "plate (one-sided)": "#9467bd"}
+
+
+def as_path(stroke):
+    """A ``contact.Stroke`` in the shape ``draw`` reads (its jumps drawn as the drops they are)."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(displacement_mm=stroke.displacement_mm, load_N=stroke.load_N, stopped=stroke.stopped,
+                           converged=stroke.converged, snap_backs=[], limits=[], stable_held=None,
+                           jumps=stroke.jumps)
 
 
 def snap_back_truss() -> Model:
@@ -55,6 +69,8 @@ def solve_truss():
         ("arc length", lambda: arc_length(m, f, f, d_max_mm=stroke, steps=120, plate=[11])),
         ("displacement control", lambda: displacement_control(m, [11], -stroke, steps=40)),
         ("load control", lambda: load_control(m, f, f, lam_max=10.0, steps=20)),
+        ("plate (one-sided)", lambda: as_path(plate_stroke(m, [3], np.zeros(m.n_dofs), np.arange(1, 41) * 0.2,
+                                                           cutbacks=10))),
     ):
         t = time.perf_counter()
         p = fn()
@@ -70,6 +86,7 @@ def compression_paths(stroke_mm: float = 3.0):
     ``prestress.deploy``: the paper's nylon + TPU sample in 111, relaxed under its annealing prestress),
     all with the top ring on one rigid plate and from the same relaxed state; None if it is missing."""
     try:
+        from yoshifab.mechanics.model import build
         from yoshifab.mechanics.prestress import deploy
         from yoshifab.params import default_params
     except ImportError:
@@ -87,6 +104,9 @@ def compression_paths(stroke_mm: float = 3.0):
                                           u0=dep.u, plate=plate)),
         ("displacement control", lambda: displacement_control(m, plate, -stroke_mm, steps, u0=dep.u)),
         ("load control", lambda: load_control(m, f, w, lam_max=150.0, steps=steps, u0=dep.u, plate=plate)),
+        ("plate (one-sided)", lambda: as_path(plate_stroke(
+            m, boom.top, dep.u, np.arange(1, steps + 1) * 0.1,
+            stack=folded_stack(boom, build(default_params(modules=3), ("000",) * 3).height_mm / 3)))),
     ):
         t = time.perf_counter()
         p = fn()
@@ -108,13 +128,16 @@ def draw(ax, paths, reference=None, title="", zoom=None):
             a.plot(*reference, color="0.8", lw=5, label="closed form", zorder=1)
         for name, (p, seconds) in paths.items():
             c = COLOURS[name]
-            style = dict(lw=2.0, marker=".", ms=3) if name == "arc length" else dict(lw=0, marker="o", ms=3.5)
+            style = (dict(lw=2.0, marker=".", ms=3) if name == "arc length"
+                     else dict(lw=1.2, marker="s", ms=2.5) if name.startswith("plate") else dict(lw=0, marker="o", ms=3.5))
             a.plot(p.displacement_mm, p.load_N, color=c, label=f"{name} ({len(p.load_N) - 1} steps, "
                    f"{seconds:.2f} s)", zorder=3, **style)
             if p.stopped:
                 a.plot(p.displacement_mm[-1], p.load_N[-1], "X", color=c, ms=11, mec="k", zorder=5)
             for s in p.snap_backs:
                 a.plot(s["displacement_mm"], s["load_N"], "o", mfc="none", mec=c, ms=11, mew=1.5, zorder=4)
+            for j in getattr(p, "jumps", []):
+                a.plot([j["displacement_mm"]] * 2, [j["load_N"], j["to_load_N"]], color=c, lw=1.2, ls=":", zorder=4)
             for s in p.limits:
                 a.plot(s["displacement_mm"], s["load_N"], "^", mfc="none", mec=c, ms=10, mew=1.2, zorder=4)
             if p.stable_held is not None:
@@ -154,6 +177,8 @@ def main() -> None:
     fig.savefig(args.out, dpi=130)
     for name, (p, s) in list(truss.items()) + [(f"boom {k}", v) for k, v in (comp or {}).items()]:
         print(f"{name:22s} steps={len(p.load_N) - 1:3d}  {s:.2f} s  converged={p.converged}  stopped={p.stopped}")
+        for j in getattr(p, "jumps", []):
+            print(f"    jump     d = {j['displacement_mm']:.4f} mm, F {j['load_N']:.4f} -> {j['to_load_N']:.4f} N")
         for lim in p.limits:
             print(f"    limit    F = {lim['load_N']:.4f} N at d = {lim['displacement_mm']:.4f} mm")
         for sb in p.snap_backs:

@@ -139,3 +139,34 @@ def test_minimize_leaves_a_saddle_for_a_stable_state():
     d = contact.minimize(m, Space(9, free_dofs(m)), u)
     assert d.converged
     assert abs(d.u[8]) == pytest.approx(0.0, abs=1e-6) or d.u[8] == pytest.approx(-2 * h, abs=1e-6)
+
+
+def test_boom_compression_never_pulls_and_keeps_its_first_peak():
+    """The 3-module boom under the one-sided plate: the first peak is displacement control's (every
+    ring node on the plate until then, the same equilibria), the pop-in there is a jump at which the
+    boom stands clear of the plate (its prestress folds it further by itself), and the load is never
+    a pull."""
+    from yoshifab.mechanics import loadtests
+    from yoshifab.mechanics.prestress import deploy
+    from yoshifab.mechanics.solvers import displacement_control
+    from yoshifab.params import default_params
+
+    p = default_params()
+    doc = loadtests.compression(p, stroke_mm=1.0)
+    dep = deploy(p, ("111",) * 3)
+    old = displacement_control(dep.boom.model, 3 * dep.boom.top + 2, -1.0, 10, u0=dep.u)
+    assert old.stopped and "snap-back" in old.stopped
+    ref = max(old.limits, key=lambda x: x["load_N"]) if old.limits else None
+    i = int(np.argmax(old.load_N))
+    peak = ref or {"load_N": float(old.load_N[i]), "displacement_mm": float(old.displacement_mm[i])}
+    assert doc["first_limit"]["load_N"] == pytest.approx(peak["load_N"], rel=1e-6)
+    assert doc["first_limit"]["displacement_mm"] == pytest.approx(peak["displacement_mm"], rel=1e-6)
+    F = np.asarray(doc["curve"]["load_N"])
+    assert F.min() >= -1e-9 * F.max()
+    assert doc["jumps"] and doc["jumps"][0]["to_load_N"] == pytest.approx(0.0, abs=1e-9)
+    assert doc["lift_off_mm"] and doc["converged"] and F[-1] > 0   # caught again by 1 mm
+    # the same states as displacement control while every node is on the plate
+    d = np.asarray(doc["curve"]["displacement_mm"])
+    for k in range(1, 8):
+        j = int(np.argmin(np.abs(d - 0.1 * k)))
+        assert F[j] == pytest.approx(old.load_N[k], rel=1e-7)

@@ -43,7 +43,8 @@ from .elements import Model, bar_lengths, dihedral, free_dofs, internal
 from .newton import Factor, Space, extent_mm, floor_N, newton_solve, softest_mode
 from .paths import GROWTH
 
-__all__ = ["FoldedStack", "Stroke", "folded_stack", "minimize", "plate_stroke", "stack_terms"]
+__all__ = ["Descent", "FoldedStack", "Stroke", "energy", "flattest_hinge", "folded_stack", "minimize", "plate_stroke",
+           "stack_terms"]
 
 #: The folded stack's penalty, N/mm of a module's mean height below its folded height: ~100x the
 #: deployed boom's axial stiffness (~40 N/mm), so a module folded under 100 N sinks ~0.01 mm into it.
@@ -52,7 +53,6 @@ STACK_N_PER_MM = 5000.0
 #: A contact node's reaction (N) above which it is pulling on the plate (released), and a free node's
 #: height above the plate (mm) at which it has reached it (caught): rounding, not physics.
 PULL_N = 1e-7
-TRACE = None
 REACH_MM = 1e-9
 
 
@@ -190,10 +190,14 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
                 du = -du
         else:
             diag = K.diagonal()
+            # A DOF whose own stiffness vanishes (a crushed triangle's) still gets a shift.
+            floor_diag = 1e-3 * float(np.abs(diag).mean())
+            every = np.arange(len(diag))  # (a COO diagonal: scipy 1.11 has no diags_array)
             # Start a decade below the last shift that worked: the landscape changes slowly.
             mu, shifted = max(mu_last * 0.1, 1e-6), None
             while mu < 1e3:
-                shifted = space.factorize(sp.csr_array(K + sp.diags_array(mu * np.abs(diag) + 1e-12, format="csr")))
+                shift = sp.csr_array((mu * (np.abs(diag) + floor_diag), (every, every)), shape=K.shape)
+                shifted = space.factorize(sp.csr_array(K + shift))
                 if shifted.lu is not None and not shifted.singular and shifted.negative == 0:
                     break
                 mu *= 10.0
@@ -215,8 +219,6 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
         else:
             break
         u, e = trial, e_try
-        if TRACE is not None:
-            TRACE.append((it, e, res, fac.negative, alpha, float(np.abs(du).max()), mu_last))
     return Descent(u, False, it, None)
 
 
@@ -237,6 +239,8 @@ class Stroke:
         converged: the stroke was followed to its end.
         stopped: why it ended early, if it did.
         iterations: Newton (or descent) iterations over the whole stroke.
+        crushed_hinge: the hinge whose triangle the failed descent crushed flat (``flattest_hinge``),
+            when that is why the stroke stopped; else None.
     """
 
     displacement_mm: np.ndarray
@@ -248,25 +252,42 @@ class Stroke:
     converged: bool
     stopped: str | None
     iterations: int
+    crushed_hinge: int | None = None
 
 
 def _jump(model, c, u, f, active, s_new, stack, tol):
     """Where the boom lands when the plate reaches ``s_new`` and the state ``u`` has no equilibrium
     nearby: ``minimize`` with the active set corrected until it holds; (u, f, active, factor,
-    iterations) or None."""
+    iterations), or the state the descent reached when it failed."""
     act = active | (c.z0 + u[c.dofs] > c.z_plate0 - s_new)
     its = 0
     for _ in range(2 * len(c.nodes) + 2):
         desc = minimize(model, c.space(act), c.place(u, act, s_new), stack, tol)
         its += desc.iterations
         if not desc.converged:
-            return None
+            return desc.u
         _, f_new, _ = _total(model, desc.u, stack)
         nxt = c.update(desc.u, f_new, act, s_new)
         if nxt is None:
             return desc.u, f_new, act, desc.factor, its
         u, act = desc.u, nxt
-    return None
+    return u
+
+
+def flattest_hinge(model: Model, u: np.ndarray) -> tuple[int, float]:
+    """The hinge whose wing lies nearest its axis at ``u`` and that distance, mm: a triangle crushed
+    flat (a wing on its axis) has no fold angle, and its force grows without bound."""
+    if not len(model.hinges):
+        return -1, np.inf
+    x = model.x0 + u.reshape(-1, 3)
+    i, j, k, l = model.hinges.T
+    axis = x[k] - x[j]
+    length = np.linalg.norm(axis, axis=1)
+    h1 = np.linalg.norm(np.cross(x[i] - x[j], axis), axis=1) / length
+    h2 = np.linalg.norm(np.cross(x[l] - x[j], axis), axis=1) / length
+    h = np.minimum(h1, h2)
+    worst = int(np.argmin(h))
+    return worst, float(h[worst])
 
 
 class _Contact:
@@ -343,7 +364,9 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
     gaps = (lambda v: stack.gaps_mm(v)) if stack is not None else (lambda v: np.zeros(0))
     out_g.append(gaps(u))
     s, iterations = 0.0, 0
-    last = None            # (factor, tangent, active set) of the last state reached, for the predictor
+    _, _, K0 = _total(model, u, stack)
+    # (factor, tangent, active set) of the last state reached, for the predictor
+    last = (c.space(active).factorize(K0), K0, active)
     step_ref = None        # (|du|, dh) of the last continuous step, for the continuity check
 
     def solve(u, act, s_new):
@@ -389,7 +412,7 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
         out_d.append(float(s)), out_F.append(c.load(f, active)), out_n.append(int(active.sum()))
         out_g.append(gaps(u)), out_u.append(u.copy())
 
-    stopped = None
+    stopped, crushed = None, None
     for k, target in enumerate(travel):
         h = target - s
         h_min = abs(h) * 2.0**-cutbacks
@@ -409,9 +432,14 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
                 continue
             # The equilibrium followed has ended (or turned unstable): the boom jumps.
             landed = _jump(model, c, u, f, active, s + h, stack, tol)
-            if landed is None:
+            if not isinstance(landed, tuple):
                 stopped = (f"the jump at plate travel {s + h:.4g} mm (load {c.load(f, active):.4g} N) found "
                            "no stable equilibrium (the descent did not converge)")
+                worst, height = flattest_hinge(model, landed)
+                if height < 1e-3 * extent_mm(model):
+                    crushed = worst
+                    stopped += (f": hinge {worst}'s triangle is crushed flat on the way (a wing "
+                                f"{height:.2g} mm from its axis)")
                 break
             before = c.load(f, active)
             u, f, active, fac, its = landed
@@ -427,4 +455,4 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
         if progress:
             progress((k + 1) / len(travel))
     return Stroke(np.asarray(out_d), np.asarray(out_F), np.asarray(out_n), np.asarray(out_g), jumps,
-                  np.asarray(out_u), stopped is None, stopped, iterations)
+                  np.asarray(out_u), stopped is None, stopped, iterations, crushed)

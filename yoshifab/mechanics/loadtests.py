@@ -24,9 +24,18 @@ from ..errors import ParamError
 from ..export.png import figure_png, pyplot
 from ..params import Params
 from . import curves
-from .model import DEFAULT_RESOLUTION, strip_side
+from .contact import folded_stack, plate_stroke
+from .events import path_events
+from .model import DEFAULT_RESOLUTION, build, strip_side
 from .prestress import deploy
-from .solvers import arc_length, displacement_control
+from .solvers import arc_length
+
+#: How the compression's plates meet the boom (contact.py), as every compression document says.
+PLATES = ("bottom ring held; the top plate a one-sided contact on the top ring's nodes (active set: "
+          "seated at the start, released when a node pulls, caught when it returns; x, y held by "
+          "friction), moved down in steps (displacement control of the plate); each pop-in crossed by "
+          "descending the total potential to the nearest stable state; each module stops at its folded "
+          "height (a penalty on its mean height, the stacked facets)")
 
 #: What the one fitted figure is, where it came from (docs/mechanics.md): every document carries it.
 FITTED = {
@@ -38,6 +47,24 @@ FITTED = {
 
 #: Plate travel per step of a compression, mm: fine enough to place the first peak to ~2 %.
 STEP_MM = 0.1
+#: ... for the first this many mm of the stroke (the first peak and the first pop-ins), and then
+#: ``STROKE_STEP_MM`` per step: the whole stroke's pop-ins are located by the steps' cut-backs (a
+#: jump lands within 1/16 of a step of where the equilibrium ended), not by the step itself.
+FINE_MM = 3.0
+STROKE_STEP_MM = 0.5
+#: A module is folded when its height is within this of its folded (stacked) height, mm.
+FOLDED_MM = 0.05
+
+
+def stroke_travel(stroke_mm: float, steps: int | None = None) -> np.ndarray:
+    """The plate's travel at each step of a compression: ``steps`` equal steps, or ``STEP_MM`` steps
+    to ``FINE_MM`` and ``STROKE_STEP_MM`` steps beyond."""
+    if steps:
+        return np.linspace(stroke_mm / steps, stroke_mm, steps)
+    fine = np.arange(1, int(np.floor(min(stroke_mm, FINE_MM) / STEP_MM + 1e-9)) + 1) * STEP_MM
+    coarse = FINE_MM + np.arange(1, int(np.floor((stroke_mm - FINE_MM) / STROKE_STEP_MM + 1e-9)) + 1) * STROKE_STEP_MM
+    t = np.r_[fine, coarse]
+    return np.r_[t[t < stroke_mm - 1e-9], stroke_mm]
 
 
 def _check_states(p: Params, states, default: str = "111") -> tuple[str, ...]:
@@ -71,21 +98,26 @@ def _describe(boom, annealed: bool) -> dict:
             "prestress": ("crease strips at rest in the folded state 000 (annealed folded, paper 4.1)"
                           if annealed else "none: the tested state is stress free"),
             "leaves_out": ["viscoelasticity (rate, relaxation, the drift between repeats)",
-                           "contact between facets and with the plates beyond the end rings",
+                           "contact between facets (channels closing, facets passing through each "
+                           "other) beyond each module's folded height",
                            "plasticity and damage of the TPU", "gravity"]}
 
 
 def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | None = None,
                 resolution: int = DEFAULT_RESOLUTION, annealed: bool = True, progress=None,
                 strip_links: int = 1, strip_rest: str = "folded") -> dict:
-    """Compression between flat plates along the boom's axis, as far along ``stroke_mm`` as the path goes.
+    """Compression between flat plates along the boom's axis, the top plate moved ``stroke_mm`` down.
+
+    The plate is a one-sided contact on the top ring and each module stops at its folded height
+    (``contact``): the load drops at each pop-in (a jump to the nearest stable state), is zero while
+    the boom stands clear of the plate, and rises steeply once every module is folded.
 
     Args:
         p: the design (``default_params()`` is the paper's nylon + TPU sample; ``--profile table2-tpu``
             the pure-TPU one).
         states: one state per module (default 111 for every module), a tuple or "111,111,111".
-        stroke_mm: the plate's travel asked for, mm (> 0).
-        steps: plate increments (default: one per ``STEP_MM``).
+        stroke_mm: the plate's travel asked for, mm (> 0; the whole stroke: 70).
+        steps: equal plate steps (default: ``stroke_travel``'s, fine to ``FINE_MM`` and coarser beyond).
         resolution: the model's mesh resolution.
         annealed: start from the annealing prestress (the print's history) or stress free.
         progress: optional callable(fraction) for a progress bar.
@@ -93,40 +125,64 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
         strip_rest: how the annealed crease rests are taken (``prestress.STRIP_RESTS``).
 
     Returns:
-        The document (see the module docstring); ``stopped`` says why the path ended early, if it did.
+        The document (see the module docstring), and: ``snap_throughs`` the curve's load drops (by the
+        rule the measured curves' pop-ins are counted with, ``curves.drops``), ``jumps`` every jump of
+        the solver, ``last_pop_in_mm``, ``folded_at_mm`` (the travel at which every module is within
+        ``FOLDED_MM`` of its folded height; None if not reached), ``lift_off_mm`` (the travels at which
+        the boom stood clear of the plate), ``module_gaps_mm`` (each module above its folded height
+        at the end); ``stopped`` says why the stroke ended early, if it did.
     """
     if not (isinstance(stroke_mm, (int, float)) and 0 < stroke_mm <= 1000):
         raise ParamError("stroke_mm", f"{stroke_mm!r} must be > 0 and <= 1000", "give stroke_mm=6 (past the first peak)")
     states = _check_states(p, states)
-    steps = int(steps or max(1, math.ceil(stroke_mm / STEP_MM)))
+    travel = stroke_travel(float(stroke_mm), steps)
     t0 = time.perf_counter()
     dep = deploy(p, states, resolution, annealed, strip_links=strip_links, strip_rest=strip_rest)
     boom = dep.boom
-    path = displacement_control(boom.model, 3 * boom.top + 2, -float(stroke_mm), steps, u0=dep.u)
-    if progress:
-        progress(1.0)
+    folded_mm = build(p, ("000",) * len(states), resolution, strip_links=strip_links).height_mm / len(states)
+    stack = folded_stack(boom, folded_mm)
+    path = plate_stroke(boom.model, boom.top, dep.u, travel, stack=stack, progress=progress)
     d, F = np.asarray(path.displacement_mm, float), np.asarray(path.load_N, float)
-    limits = [{"load_N": float(x["load_N"]), "displacement_mm": float(x["displacement_mm"])} for x in path.limits]
-    first = limits[0] if limits else None
-    if first is None and not path.converged and len(F) > 2 and F[-1] < F.max():
-        # The path stopped just past a maximum it had not yet called one (a step short of the drop).
-        i = int(np.argmax(F))
-        first = {"load_N": float(F[i]), "displacement_mm": float(d[i])}
-    k0 = curves.initial_stiffness(d, F, first["load_N"] if first else None)
+    # The first limit on the path before its first jump, located between steps as every path's is
+    # (``events.path_events``); a path that jumps from a rising load (a bifurcation) peaks there.
+    n1 = path.jumps[0]["step"] if path.jumps else len(d)
+    arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(path.u[:n1], axis=0), axis=1))]
+    limits, _, _ = path_events(d[:n1], F[:n1], arc)
+    if limits:
+        first = {"load_N": float(limits[0]["load_N"]), "displacement_mm": float(limits[0]["displacement_mm"])}
+    elif path.jumps:
+        first = {"load_N": float(F[n1 - 1]), "displacement_mm": float(d[n1 - 1])}
+    else:
+        first = None
+    k0 = curves.initial_stiffness(d[:n1], F[:n1], first["load_N"] if first else None)
+    pops = curves.drops(d, F)
+    gaps = path.stack_gaps_mm
+    stacked = np.flatnonzero(np.all(gaps <= FOLDED_MM, axis=1)) if gaps.size else np.zeros(0, int)
+    lifted = np.flatnonzero(path.contacts == 0)
+    stopped = path.stopped
+    if path.crushed_hinge is not None:
+        group = next((g for g, (_, h) in boom.groups.items() if path.crushed_hinge in h), "?")
+        stopped += (f" (a {group} hinge: the triangle is crushed flat, which contact between the facets "
+                    "and the crease walls, not in this model, would prevent)")
     return {
         "test": "compression",
-        "inputs": _inputs(p, states=list(states), stroke_mm=float(stroke_mm), steps=steps),
-        "model": _describe(boom, dep.annealed),
+        "inputs": _inputs(p, states=list(states), stroke_mm=float(stroke_mm), steps=len(travel)),
+        "model": {**_describe(boom, dep.annealed), "plates": PLATES,
+                  "folded_height_mm": folded_mm},
         "fitted": {**FITTED, "value_MPa": p.tpu.youngs_modulus_MPa},
         "initial_stiffness_N_per_mm": k0,
         "first_limit": first,
-        "snap_throughs": [{"load_N": float(x["load_N"]), "displacement_mm": float(x["displacement_mm"])}
-                          for x in path.snap_throughs],
+        "snap_throughs": pops,
+        "jumps": [{k: float(v) for k, v in j.items() if k != "step"} for j in path.jumps],
+        "last_pop_in_mm": pops[-1]["displacement_mm"] if pops else None,
+        "folded_at_mm": float(d[stacked[0]]) if len(stacked) else None,
+        "lift_off_mm": [float(d[i]) for i in lifted],
         "curve": {"displacement_mm": d.tolist(), "load_N": F.tolist()},
+        "module_gaps_mm": gaps[-1].tolist() if gaps.size else [],
         "reached_mm": float(d[-1]) if len(d) else 0.0,
         "converged": bool(path.converged),
-        "stopped": path.stopped,
-        "solver": path.method,
+        "stopped": stopped,
+        "solver": "plate stroke (contact.plate_stroke)",
         "seconds": time.perf_counter() - t0,
     }
 
