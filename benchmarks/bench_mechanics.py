@@ -2,7 +2,7 @@
 
     python benchmarks/bench_mechanics.py            # speed figures, and docs/mechanics-resolution.png
     python benchmarks/bench_mechanics.py --compression-chart   # docs/mechanics-compression.png
-    python benchmarks/bench_mechanics.py --whole-stroke        # the whole compression stroke, both samples
+    python benchmarks/bench_mechanics.py --whole-stroke        # the whole stroke, both samples; docs/mechanics-stroke.png
 
 Prints: the linear table of all 8 states of one design by the fast path (budget 20 ms), a
 metrics-only sweep's stiffness columns (budget >= 1,000 cases/s on one core), and the 3-module
@@ -10,7 +10,8 @@ compression to its first peak (budget 2 s), as CPU time (user + sys: the machine
 the wall clock's median of 3, the relaxed state made afresh each run; then the resolution study: the
 111 boom's linear axial and bending stiffness at resolutions 1..4 against the finest, with the build
 + solve time of each. ``--whole-stroke``: the compression over the whole stroke (70 mm) for both
-samples, its CPU time (budget 30 s), pop-ins and folded stroke against the measured ones.
+samples, its CPU time (budget 30 s), pop-ins and folded stroke against the measured ones, and
+docs/mechanics-stroke.png (the curves over the authors' seven repeats).
 """
 
 from __future__ import annotations
@@ -93,7 +94,7 @@ def speed() -> None:
           f"({doc['reached_mm']:.2f} mm): {c:.2f} s CPU, wall {w:.2f} s (median of 3)")
 
 
-def whole_stroke(stroke_mm: float = 70.0) -> None:
+def whole_stroke(out: Path, stroke_mm: float = 70.0) -> None:
     """The 3-module compression over the whole stroke (``loadtests.compression``: the plate a
     one-sided contact, each pop-in a jump to the nearest stable state, the folded stack's contact) for
     both samples: CPU time (budget 30 s each), the pop-ins, the last one and the stroke at which the
@@ -101,8 +102,21 @@ def whole_stroke(stroke_mm: float = 70.0) -> None:
     from yoshifab.mechanics import prestress
     from yoshifab.params import load_profile, make_params
 
+    import glob
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from yoshifab.mechanics import curves
+
+    root = Path(__file__).resolve().parents[1]
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.4))
     measured = {"table2": (10, 67.9), "table2-tpu": (7, 59.7)}
-    for profile in ("table2", "table2-tpu"):
+    names = {"table2": ("Nylon_Full_expand", "nylon + TPU (default)"),
+             "table2-tpu": ("TPU_Full_Expand", "TPU only (--profile table2-tpu)")}
+    for ax, profile in zip(axes, ("table2", "table2-tpu")):
         prestress.forget_deployed()
         c0 = cpu_s()
         doc = loadtests.compression(make_params(load_profile(profile)), stroke_mm=stroke_mm)
@@ -121,6 +135,27 @@ def whole_stroke(stroke_mm: float = 70.0) -> None:
               f"{doc['folded_at_mm']} mm (measured last pop-in {last_meas} mm); modules above their folded "
               f"height at the end: {', '.join(f'{g:.2f}' for g in doc['module_gaps_mm'])} mm")
         print("  stopped:", doc["stopped"])
+        name, title = names[profile]
+        for i, f in enumerate(sorted(glob.glob(str(root / "tests" / "data" / "mechanics" / f"{name}_Test_*.csv")))):
+            c = curves.read_curve(f)
+            ax.plot(c.displacement_mm, c.load_N, color="0.75", lw=0.8, label="measured (7 repeats)" if i == 0 else None)
+        d = np.asarray(doc["curve"]["displacement_mm"])
+        ax.plot(d, F, color="#b5352f", lw=1.4, label=f"model: {len(pops)} pop-ins, {cpu:.0f} s CPU")
+        if doc["stopped"]:
+            ax.plot(d[-1], F[-1], "X", color="#b5352f", ms=10, mec="k",
+                    label=f"model stops at {d[-1]:.1f} mm (a crease strip crushed flat)")
+        ax.axvline(last_meas, color="0.4", ls="--", lw=0.8, label=f"measured last pop-in {last_meas} mm")
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("plate travel, mm")
+        ax.set_ylabel("load, N")
+        ax.set_xlim(0, stroke_mm)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7.5, loc="upper right")
+    fig.suptitle("3-module 111 compression over the whole stroke: the model (one-sided plate, pop-ins as "
+                 "jumps to the nearest stable state, folded stack) against the authors' data", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out)
+    print(f"wrote {out}")
 
 
 def resolution(out: Path) -> None:
@@ -208,7 +243,7 @@ if __name__ == "__main__":
     if "--compression-chart" in sys.argv:
         compression_chart(docs / "mechanics-compression.png")
     elif "--whole-stroke" in sys.argv:
-        whole_stroke()
+        whole_stroke(docs / "mechanics-stroke.png")
     else:
         speed()
         resolution(docs / "mechanics-resolution.png")

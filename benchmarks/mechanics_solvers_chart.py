@@ -172,7 +172,7 @@ def main() -> None:
          zoom=((3.55, 4.05), (2.6, 3.1)))
     if comp:
         draw(axes[0, 1], comp, None, "the printed boom, 3 modules in 111, between plates (annealing\n"
-             "prestress, top ring on one rigid plate; X: where a solver stops)")
+             "prestress; top ring on one rigid plate, or on the one-sided plate; X: where a solver stops)")
     fig.tight_layout()
     fig.savefig(args.out, dpi=130)
     for name, (p, s) in list(truss.items()) + [(f"boom {k}", v) for k, v in (comp or {}).items()]:
