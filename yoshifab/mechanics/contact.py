@@ -144,7 +144,8 @@ def _total(model, u, stack):
 
 @dataclass(frozen=True)
 class Descent:
-    """Where ``minimize`` ended."""
+    """Where ``minimize`` ended: the state, whether it is a stable equilibrium, the iterations taken,
+    and the factorized tangent there (None unless converged)."""
 
     u: np.ndarray
     converged: bool
@@ -157,7 +158,7 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
     """The nearest stable equilibrium downhill of ``u`` in ``space`` (the other DOFs as given).
 
     Newton on the total potential: where the tangent is not positive definite it is shifted by
-    ``mu diag(K)`` (``mu`` raised tenfold until it is), so each step goes down; an Armijo line search
+    ``mu (|diag K| + a floor)`` (``mu`` raised tenfold until it is), so each step goes down; an Armijo line search
     on the energy takes the step, no longer than ``max_move_mm`` at any DOF (a jump crosses the
     energy landscape in short steps, not one long one into a far valley); at a stationary point that
     is not a minimum (a saddle: the tangent has a negative pivot) it steps along the softest mode,
@@ -182,7 +183,7 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
             du = -fac.solve(g)
         elif small:
             # A saddle: leave it along its negative mode, whichever way is downhill.
-            lam, mode = softest_mode(fac)
+            _, mode = softest_mode(fac)
             if mode is None:
                 break
             du = 1e-3 * max_move_mm * mode / np.abs(mode).max()
