@@ -23,9 +23,10 @@ def test_a_build_to_a_pipe_imports_none_of_what_it_does_not_use(tmp_path):
     """rich (the summary goes to a pipe), numpy.ma (np.unique's first plain call), importlib.resources,
     concurrent.futures and the sweep machinery are not imported by a one-sheet build."""
     env = {k: v for k, v in os.environ.items() if k not in ("FORCE_COLOR", "TTY_COMPATIBLE", "TTY_INTERACTIVE")}
-    code = ("import sys, runpy; sys.argv = ['yoshifab', 'build', '--modules', '2', '--segments', '1', '--out', "
-            f"{str(tmp_path)!r}]\ntry:\n    runpy.run_module('yoshifab.cli', run_name='__main__')\nexcept SystemExit:\n"
-            "    pass\nprint(' '.join(sorted(sys.modules)), file=sys.stderr)")
+    # (a build ends with os._exit, skipping the teardown: here it is sys.exit, to list the modules after it)
+    code = ("import os, sys, runpy; os._exit = sys.exit; sys.argv = ['yoshifab', 'build', '--modules', '2', "
+            f"'--segments', '1', '--out', {str(tmp_path)!r}]\ntry:\n    runpy.run_module('yoshifab.cli', "
+            "run_name='__main__')\nexcept SystemExit:\n    pass\nprint(' '.join(sorted(sys.modules)), file=sys.stderr)")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     loaded = set(done.stderr.split())
     assert "yoshifab.pipeline" in loaded  # it did build
@@ -38,6 +39,31 @@ def test_a_build_to_a_pipe_imports_none_of_what_it_does_not_use(tmp_path):
                  "matplotlib"} - theirs:
         assert name not in loaded, name
     assert "wrote " in done.stdout
+
+
+
+def test_a_build_that_skips_the_teardown_says_and_writes_all_it_would(tmp_path):
+    """The process ends with os._exit after a build: what it printed to the pipe is what the same
+    build prints in process (nothing lost unflushed), its exit status reaches the shell and its files
+    are the in-process build's. And the process is given one BLAS thread unless the user chose."""
+    args = ["build", "--modules", "2", "--segments", "1", "--name", "q"]
+    done = subprocess.run([sys.executable, "-m", "yoshifab.cli", *args, "--out", str(tmp_path / "a")],
+                          capture_output=True, text=True, cwd=tmp_path)
+    here = CliRunner().invoke(app, [*args, "--out", str(tmp_path / "b")])
+    assert (done.returncode, here.exit_code) == (0, 0)
+    assert done.stdout == here.stdout.replace(str(tmp_path / "b"), str(tmp_path / "a")) and "report.json" in done.stdout
+    for f in (tmp_path / "b" / "q").iterdir():
+        if f.name != "report.json":  # (its timings differ)
+            assert (tmp_path / "a" / "q" / f.name).read_bytes() == f.read_bytes(), f.name
+    bad = subprocess.run([sys.executable, "-m", "yoshifab.cli", "build", "--beta", "29", "--out", str(tmp_path / "c")],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "beta_deg" in bad.stderr  # the ParamError's line, flushed
+    code = ("import os, sys; from yoshifab.cli import main; sys.argv = ['yoshifab', '--version']\ntry:\n    main()\n"
+            "except SystemExit:\n    print(os.environ.get('OPENBLAS_NUM_THREADS'))")
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")}
+    for extra, threads in (({}, "1"), ({"OMP_NUM_THREADS": "3"}, "None"), ({"OPENBLAS_NUM_THREADS": "2"}, "2")):
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={**env, **extra})
+        assert out.stdout.split()[-1] == threads, extra
 
 
 def _rich_text(t: console.PlainTable, width: int) -> str:

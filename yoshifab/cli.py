@@ -10,14 +10,17 @@ from __future__ import annotations
 import contextlib
 import copy
 import functools
+import gc
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
 
-from .export.write import out_folder, write_atomic
+# a failed write is a WriteError: exit 1, saying that nothing was changed
+from .export.write import out_folder, write_atomic, write_folder as _write, writing as _writing
 from .params import parse_overrides
 from .version import __version__
 
@@ -47,9 +50,18 @@ def _root(debug: Annotated[bool, typer.Option("--debug", help="show a Python tra
 
 
 def main() -> None:
-    """``yoshifab``: no traceback unless ``--debug``: bad input is exit 2, an internal error exit 1, each one line."""
+    """``yoshifab``: no traceback unless ``--debug``: bad input is exit 2, an internal error exit 1, each one line.
+
+    Before numpy loads: one BLAS thread unless the user chose (the matrices are small; OpenBLAS's pool costs 50 ms
+    to start and spins beside the 3MF's thread); young objects collected every 100 000 allocations, not 700 (a
+    build's imports: 60 collections, 10 ms, ~350 objects freed). A build ends without the interpreter's teardown
+    (30 ms; its files are written and closed); other commands (pools, clusters, finalizers) exit as usual."""
+    if not {"OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS"} & set(os.environ):
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    gc.set_threshold(100_000, 10, 10)
+    command = _app(sys.argv)
     try:  # (a command's ParamError is exit 2 already: _command)
-        rc = _app(sys.argv)(standalone_mode=False)  # a command's typer.Exit comes back as its code
+        rc = command(standalone_mode=False)  # a command's typer.Exit comes back as its code
     except (typer.Exit, typer.Abort) as exc:  # (a SystemExit is no Exception: it passes)
         sys.exit(getattr(exc, "exit_code", 1))
     except Exception as exc:  # noqa: BLE001 - the one place that keeps tracebacks from users
@@ -61,7 +73,12 @@ def main() -> None:
         typer.echo(f"error: internal error ({type(exc).__name__}: {exc}); run with --debug for the traceback, "
                    "and please report it", err=True)
         sys.exit(1)
-    sys.exit(rc if isinstance(rc, int) else 0)
+    rc = rc if isinstance(rc, int) else 0
+    if command is not app and command.registered_commands[0].name == "build":
+        with contextlib.suppress(OSError):  # a closed pipe: the usual exit says so
+            sys.stdout.flush(), sys.stderr.flush()
+            os._exit(rc)
+    sys.exit(rc)
 
 
 def _app(argv: list[str]) -> typer.Typer:
@@ -90,24 +107,6 @@ def _command(fn):
             raise typer.Exit(2 if isinstance(exc, ParamError) else 1)
 
     return app.command(fn.__name__.removesuffix("_cmd"))(run)
-
-
-@contextlib.contextmanager
-def _writing(folder: Path):
-    """A write that fails (a full disk) left nothing of it (writes are atomic): say so, exit 1."""
-    try:
-        yield
-    except OSError as exc:
-        typer.echo(f"error: cannot write {folder}: {exc.strerror or exc}; nothing was changed there (the previous "
-                   "outputs are whole); fix: free space or give --out elsewhere", err=True)
-        raise typer.Exit(1)
-
-
-def _write(folder: Path, files: dict[str, bytes]) -> list[Path]:
-    from .export.write import write_files
-
-    with _writing(folder):
-        return write_files(folder, files)
 
 
 @_command

@@ -12,6 +12,7 @@ not part of the set, and not named stale, are carried over (hard links).
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import errno
 import functools
@@ -20,7 +21,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from ..errors import ParamError
+from ..errors import ParamError, YoshifabError
 
 _AT_FDCWD = -100
 _RENAME_EXCHANGE = 2
@@ -36,6 +37,26 @@ def _put(path: Path, data: bytes) -> None:
     """Write one file's bytes (the one call that writes: tests make it fail)."""
     with open(path, "wb") as fh:
         fh.write(data)
+
+
+class WriteError(YoshifabError):
+    """Files could not be written (a full disk, no permission); nothing of the set was left."""
+
+
+@contextlib.contextmanager
+def writing(folder: Path):
+    """A write that fails (a full disk) left nothing of it (writes are atomic): a :class:`WriteError` saying so."""
+    try:
+        yield
+    except OSError as exc:
+        raise WriteError(f"cannot write {folder}: {exc.strerror or exc}; nothing was changed there (the previous "
+                         "outputs are whole); fix: free space or give --out elsewhere") from exc
+
+
+def write_folder(folder: Path, files: dict[str, bytes]) -> list[Path]:
+    """:func:`write_files` (nothing stale) with a failure said as a :class:`WriteError`."""
+    with writing(folder):
+        return write_files(folder, files)
 
 
 def write_atomic(path: Path, data: bytes) -> None:
