@@ -53,6 +53,9 @@ def test_quick_bench(tmp_path):
     assert by_name["build's fixed cost above the import floor, 10 modules (s)"] == pytest.approx(
         whole["whole_s"]["10 modules"] - whole["whole_s"]["import floor"], abs=1e-12)
     assert all(set(r["stages_s"]) >= {"regions", "solids", "checks", "3mf"} for r in res["scaling"])
+    # the B-rep peer of the 10-module sheet (build123d, where installed) against our whole build, taken in turn
+    peer = next(b for b in res["budgets"] if b["budget"].startswith("B-rep peer"))
+    assert peer["measured"] is None and "not installed" in peer["note"] or peer["measured"] > 1 and peer["target"] == 20
     execs = {(r["executor"], r["workers"]) for r in res["sweep"]}
     assert {("process", 2), ("dask", 2), ("serial", 1)} <= execs and all(r["running"] > 0 for r in res["sweep"])
     for name in ("stages.png", "sweep.png"):

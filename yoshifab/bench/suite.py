@@ -14,7 +14,7 @@ Charts (PNG) and a table (JSON and CSV) go to ``OUT/``:
 * whole builds: the budgets' commands and the plain-script floor, taken in
   turn (interleaved) so that they share the machine's moods;
 * budgets: the targets beside the measurements, and a B-rep CAD build of the
-  same sheet (build123d, if installed) as the peer.
+  same 10-module sheet (build123d, if installed) as the peer, taken in turn with ours.
 """
 
 from __future__ import annotations
@@ -375,13 +375,29 @@ def budgets(quick: bool, repeat: int, tmp: str, whole: dict, plan: dict, sweep_r
         rows.append({"budget": "B-rep peer (build123d)", "target": None, "measured": None, "met": None,
                      "note": "build123d not installed: pip install -e '.[bench]' (or pip install build123d)"})
     else:
-        for m in ((3,) if quick else (3, 36)):
-            dt, _ = whole_process([sys.executable, "-m", "yoshifab.bench.peer_brep", str(m), tmp], 1 if quick else 3)
-            ours = measured[f"whole build, {m} modules (s)"]
-            rows.append({"budget": f"B-rep peer, {m} modules, whole (s)", "target": ours, "measured": dt,
-                         "met": dt >= ours, "note": f"build123d/OCCT; yoshifab {ours:.2f} s, {dt / ours:.1f}x faster"})
+        r = peer(1 if quick else 3, tmp)
+        k = "B-rep peer / yoshifab build, 10 modules, one sheet (ratio)"
+        rows.append({"budget": k, "target": PEER_RATIO, "measured": r["ratio"], "met": r["ratio"] >= PEER_RATIO,
+                     "note": f"build123d/OCCT {r['peer_s']:.1f} s, yoshifab {r['ours_s']:.2f} s (medians of "
+                             f"{len(r['pairs'])} pairs taken in turn; the ratio the pairs' median)"})
     return rows
 
+
+#: Issue 28: the whole 10-module build at least this many times faster than the B-rep script of the same sheet.
+PEER_RATIO = 20.0
+
+
+def peer(pairs: int, tmp: str) -> dict:
+    """The B-rep peer (build123d/OCCT, ``bench/peer_brep.py``) of the 10-module sheet and ``yoshifab
+    build`` of it, each a whole process, taken in turn ``pairs`` times (after one unmeasured run of
+    each): their medians and the median of the pairs' ratios (peer / yoshifab)."""
+    ours = [sys.executable, "-m", "yoshifab.cli", "build", "--segments", "1", "--modules", "10", "--out", tmp]
+    theirs = [sys.executable, "-m", "yoshifab.bench.peer_brep", "10", tmp]
+    for args in (ours, theirs):
+        subprocess.run(args, capture_output=True, env=_ENV)
+    runs = [(_measured(ours)[0], _measured(theirs)[0]) for _ in range(pairs)]
+    return {"pairs": runs, "ours_s": statistics.median(a for a, _ in runs),
+            "peer_s": statistics.median(b for _, b in runs), "ratio": statistics.median(b / a for a, b in runs)}
 
 def startup(repeat: int) -> float:
     return whole_process([sys.executable, "-c", "import yoshifab.cli"], repeat)[0]
