@@ -98,6 +98,10 @@ def test_no_import_cycle():
     assert _cycle(g) is None, f"import cycle: {' -> '.join(_cycle(g))}"
 
 
+#: Names with a leading underscore that their library documents as its public interface.
+DOCUMENTED = {"os._exit"}  # (the os module's call that ends the process without the interpreter's teardown)
+
+
 def test_no_private_name_crosses_a_module():
     crossing = []
     for m in MODULES:
@@ -108,7 +112,8 @@ def test_no_private_name_crosses_a_module():
                    for a in node.names}
         crossing += [f"{m}: {node.value.id}.{node.attr}" for node in ast.walk(tree)
                      if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
-                     and node.value.id in aliases and node.attr.startswith("_") and not node.attr.startswith("__")]
+                     and node.value.id in aliases and node.attr.startswith("_") and not node.attr.startswith("__")
+                     and f"{node.value.id}.{node.attr}" not in DOCUMENTED]
     assert not crossing, "\n".join(crossing)
 
 

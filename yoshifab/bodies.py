@@ -434,9 +434,8 @@ def stack_mesh(slabs) -> tuple[np.ndarray, np.ndarray]:
     cells = shapely.orient_polygons(np.asarray(shapely.get_parts(shapely.polygonize(shapely.get_parts(lines)))))
     probes = shapely.point_on_surface(cells)
     member = np.zeros((len(cells), len(regions) + 2), bool)  # empty below and above the stack
-    for i, r in enumerate(regions):
-        shapely.prepare(r)
-        member[:, i + 1] = shapely.contains(r, probes)
+    for i, r in enumerate(regions):  # (unprepared: as fast for these few probes, and the regions stay as they
+        member[:, i + 1] = shapely.contains(r, probes)  # were, read by the plan's checks on another thread)
 
     # Nodes: every distinct point of every cell ring, indexed by exact coordinates.
     rings = shapely.get_rings(cells)

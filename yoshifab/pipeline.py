@@ -15,7 +15,7 @@ from pathlib import Path
 from . import checks
 from .bodies import Solid, deboss, joined_solid, solid
 from .checks.bounds import check_design
-from .checks.sheet import validate
+from .checks.sheet import sheet_findings, validate
 from .checks.rules import Finding, Severity
 from .export.fold import fold_bytes
 from .export.guide_build import build_guide_html
@@ -206,6 +206,10 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
         shared.tile = module_tile(p, shared.module)
     reg = sheet_regions(p, pat, shared.module, sheet or default_sheet(p), shared.tile, shared.variants)
     clock.lap("regions")
+    # The checks that need no solids (the widths' openings, the labels') are mostly GEOS work, which
+    # releases the GIL: on a thread of their own while the solids are made; they read the regions,
+    # which nothing changes (the same findings in the same order).
+    plan = Background(sheet_findings, p, reg, shared.widths)
     solids = sheet_solids(p, reg, method, shared.meshes)
     clock.lap("solids")
     name = name or design_name(p)
@@ -220,7 +224,8 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
     unchecked = Build(p, name, pat, reg, solids, {}, (), head, turned)
     unwanted = threading.Event()
     threemf = Background(threemf_set, unchecked, list(names.values()), unwanted)
-    findings, volumes = validate(p, pat, reg, solids, {k: stl[f"{name}-{k}.stl"] for k in solids}, shared.widths)
+    findings, volumes = validate(p, pat, reg, solids, {k: stl[f"{name}-{k}.stl"] for k in solids}, shared.widths,
+                                 plan.result)
     clock.lap("checks")
     report = sheet_report(head, p, pat, reg, solids, volumes, findings)
     draft = Build(p, name, pat, reg, solids, {}, tuple(findings), report, turned)

@@ -28,8 +28,9 @@ def exact_tpu_volume(p: Params, pat: Pattern, r: Regions) -> tuple[float, float]
     radius = r.hole_sites[:, 2] / 2
     area = shapely.area(holes)
     depth = np.zeros(len(holes))
+    # (The regions unprepared: 1 ms more at 36 modules, and they stay as they were while the plan's
+    # checks read them on another thread: pipeline.build.)
     for region, thick in ((r.outline, p.t3_mm), (r.walls_full, p.t1_mm + p.t2_mm)):
-        shapely.prepare(region)
         inside = shapely.contains_properly(region, holes)  # the usual case, no overlay needed
         some = ~inside & shapely.intersects(region, holes)
         cut = np.zeros(len(holes))
@@ -42,10 +43,12 @@ def exact_tpu_volume(p: Params, pat: Pattern, r: Regions) -> tuple[float, float]
 
 
 def validate(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], stl: dict[str, bytes],
-             widths: dict | None = None):
+             widths: dict | None = None, plan=None):
     """Every check of SPEC section 4: on the plan, then on the solids as read
     back from their STL bytes. The findings and the read-back volumes.
-    ``widths`` keeps the width checks of shared modules (a boom's segments)."""
+    ``widths`` keeps the width checks of shared modules (a boom's segments);
+    ``plan``: a call that gives :func:`sheet_findings`' list, when the caller
+    makes it elsewhere (a thread's result, asked for after the solids' checks)."""
     findings: list[Finding] = []
     volumes = {}
     for k, data in stl.items():
@@ -58,7 +61,7 @@ def validate(p: Params, pat: Pattern, reg: Regions, solids: dict[str, Solid], st
     findings += rules.volume_matches("nylon", volumes["nylon"], planned["nylon"], planned["nylon"], 0.0)
     levels = [z for v in layers.values() for z0, z1, _ in v for z in (z0, z1)]
     findings += rules.no_overlap(overlap_volume(solids["tpu"], solids["nylon"], levels))
-    return findings + sheet_findings(p, reg, widths), volumes
+    return findings + (sheet_findings(p, reg, widths) if plan is None else plan()), volumes
 
 
 def _read_back(data: bytes, solid: Solid | None):
