@@ -26,6 +26,8 @@ def commands(out: str) -> dict[str, list[str]]:
     y = ["yoshifab"]
     return {
         "import numpy, shapely, manifold3d (the floor)": ["python", "-c", "import numpy, shapely, manifold3d"],
+        # the same with one OpenBLAS thread, as yoshifab's commands run (cli.main): the pool's start is not in it
+        "the floor, one BLAS thread": ["env", "OPENBLAS_NUM_THREADS=1", "python", "-c", "import numpy, shapely, manifold3d"],
         "import yoshifab.cli": ["python", "-c", "import yoshifab.cli"],
         "build --help": [*y, "build", "--help"],
         "build (3 modules)": [*y, "build", "--out", out],
