@@ -55,6 +55,9 @@ def test_a_build_that_skips_the_teardown_says_and_writes_all_it_would(tmp_path):
     for f in (tmp_path / "b" / "q").iterdir():
         if f.name != "report.json":  # (its timings differ)
             assert (tmp_path / "a" / "q" / f.name).read_bytes() == f.read_bytes(), f.name
+    profiled = subprocess.run([sys.executable, "-m", "cProfile", "-o", str(tmp_path / "b.prof"), "-m", "yoshifab.cli",
+                               *args, "--out", str(tmp_path / "p")], capture_output=True, text=True)
+    assert profiled.returncode == 0 and (tmp_path / "b.prof").stat().st_size > 0  # a profile's exit is the usual one
     bad = subprocess.run([sys.executable, "-m", "yoshifab.cli", "build", "--beta", "29", "--out", str(tmp_path / "c")],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "beta_deg" in bad.stderr  # the ParamError's line, flushed

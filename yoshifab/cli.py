@@ -55,7 +55,7 @@ def main() -> None:
     Before numpy loads: one BLAS thread unless the user chose (the matrices are small; OpenBLAS's pool costs 50 ms
     to start and spins beside the 3MF's thread); young objects collected every 100 000 allocations, not 700 (a
     build's imports: 60 collections, 10 ms, ~350 objects freed). A build ends without the interpreter's teardown
-    (30 ms; its files are written and closed); other commands (pools, clusters, finalizers) exit as usual."""
+    (30 ms; its files are written and closed), unless profiled or traced; other commands exit as usual."""
     if not {"OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS"} & set(os.environ):
         os.environ["OPENBLAS_NUM_THREADS"] = "1"
     gc.set_threshold(100_000, 10, 10)
@@ -74,7 +74,8 @@ def main() -> None:
                    "and please report it", err=True)
         sys.exit(1)
     rc = rc if isinstance(rc, int) else 0
-    if command is not app and command.registered_commands[0].name == "build":
+    watched = sys.getprofile() or sys.gettrace() or "coverage" in sys.modules  # (they write their data at exit)
+    if command is not app and command.registered_commands[0].name == "build" and not watched:
         with contextlib.suppress(OSError):  # a closed pipe: the usual exit says so
             sys.stdout.flush(), sys.stderr.flush()
             os._exit(rc)
