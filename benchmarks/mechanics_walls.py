@@ -8,7 +8,8 @@ walls' one-sided stops (``wall_contact=True``; ``stack.Stack.wall_contact``) und
 1. each crease kind's contact fold ``d / h`` and stop stiffness, and how far the relaxed 1-module 111's
    creases fold (``prestress.crease_folds``) with and without the walls;
 2. the compression to 3 mm (initial stiffness, first limit, where the path stops);
-3. the bending load-point stiffness of the centre states (annealed with the walls, and stress free).
+3. the bending load-point stiffness of the centre states in the 3-point rig (annealed with the walls,
+   and stress free).
 
 Not a test: the model's numbers, to be read against the data (``../shared/mechanics/README.md``).
 """
@@ -25,6 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from yoshifab.errors import GeometryError  # noqa: E402
 from yoshifab.mechanics import loadtests  # noqa: E402
+from yoshifab.mechanics.bending import linear_response, rig  # noqa: E402
 from yoshifab.mechanics.prestress import crease_folds, deploy  # noqa: E402
 from yoshifab.mechanics.stack import layer_stack  # noqa: E402
 from yoshifab.params import default_params, load_profile, make_params  # noqa: E402
@@ -65,14 +67,11 @@ def compression() -> None:
 
 def bending() -> None:
     p = default_params()
-    walled = lambda *a, **k: deploy(*a, **k, wall_contact=True)  # noqa: E731 - bending() takes no option
-    for label, annealed, dep in (("annealed, walls", True, walled), ("stress free", False, deploy)):
-        loadtests.deploy = dep
+    for label, annealed, walls in (("annealed, walls", True, True), ("stress free", False, False)):
         for side in ("valley", "vertex"):
-            row = {s: loadtests.bending(p, s, side, deflection_mm=0.01, steps=1, annealed=annealed)
-                   ["load_point_stiffness_N_per_mm"] for s in ("000", "110", "101", "111")}
-            print(f"bending, {label}, {side}: " + ", ".join(f"{s} {k:.1f}" for s, k in row.items()))
-    loadtests.deploy = deploy
+            row = {s: linear_response(rig(p, s, side, annealed=annealed, wall_contact=walls))
+                   ["load_point_stiffness_N_per_mm"] for s in ("000", "110", "111")}
+            print(f"bending, {label}, {side}: " + ", ".join(f"{s} {k:.2f}" for s, k in row.items()))
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from yoshifab.mechanics import curves, loadtests
+from yoshifab.mechanics.bending import linear_response, rig
 from yoshifab.params import default_params, load_profile, make_params
 
 DATA = Path(__file__).parent / "data" / "mechanics"
@@ -96,28 +97,37 @@ def test_documents_carry_the_names_a_check_reads(tmp_path):
     assert curves.read_curve(f).load_N[-1] == pytest.approx(doc["curve"]["load_N"][-1], rel=1e-5)
 
 
-def test_bending_load_point_stiffness_orders_the_centre_states_on_a_vertex():
+@pytest.mark.parametrize("side", ["valley", "vertex"])
+def test_bending_load_point_stiffness_orders_the_centre_states(side):
+    """The issue's bar: 000 < 2 pop-out < 111 on both load sides (the ring fixture on the simply
+    supported 5-module sample; the 2 pop-out loaded on its folded rhombus or on the opposite vertex)."""
     p = default_params()
-    k = {s: loadtests.bending(p, s, "vertex", deflection_mm=0.01, steps=1)["load_point_stiffness_N_per_mm"]
+    k = {s: linear_response(rig(p, s, side))["load_point_stiffness_N_per_mm"]
          for s in ("000", "110", "111")}
     assert k["000"] < k["110"] < k["111"]
 
 
-@pytest.mark.xfail(strict=True, reason="on a valley the model's 2 pop-out (110) is 27 % stiffer than 111 "
-                   "(33.3 against 26.2 N/mm)")
-def test_bending_load_point_stiffness_orders_the_centre_states_on_a_valley():
-    p = default_params()
-    k = {s: loadtests.bending(p, s, "valley", deflection_mm=0.01, steps=1)["load_point_stiffness_N_per_mm"]
-         for s in ("000", "110", "111")}
-    assert k["000"] < k["110"] < k["111"]
-
-
+@pytest.mark.slow
 def test_bending_two_popout_on_a_vertex_snaps_through():
-    """The paper: the 2 pop-out state loaded on a vertex snaps through (its popped facets buckle in)."""
-    doc = loadtests.bending(default_params(), "110", "vertex", max_steps=50)
+    """The paper: the 2 pop-out state loaded on a vertex snaps through (its popped facets, compressed
+    on the loaded side, buckle in). ~300 arcs to the limit (about 30 s)."""
+    doc = loadtests.bending(default_params(), "110", "vertex", deflection_mm=4.0, max_steps=400)
     assert doc["snap_throughs"], doc["stopped"]
     assert doc["load_point_stiffness_N_per_mm"] > 0
-    assert doc["first_limit"]["load_N"] > 0
+    assert doc["first_limit"]["load_N"] > 5.0
+    ma = doc["moment_angle"]
+    assert len(ma["angle_rad"]) == len(ma["moment_Nmm"]) == len(doc["curve"]["load_N"])
+    assert doc["snap_throughs"][0]["moment_Nmm"] == pytest.approx(doc["snap_throughs"][0]["load_N"]
+                                                                  * doc["span_mm"] / 4)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="on the valley the model's 2 pop-out reaches a limit at 5.8 N "
+                   "(223 N mm, 3.3 deg; the 111 module next to the folded rhombus pops in), below the "
+                   "vertex's 11.0 N: the paper's valley curve is close to linear")
+def test_bending_two_popout_on_a_valley_stays_near_linear():
+    doc = loadtests.bending(default_params(), "110", "valley", deflection_mm=4.0, max_steps=400)
+    assert not doc["snap_throughs"] and doc["first_limit"] is None
 
 
 def test_stiffness_table_has_every_state():

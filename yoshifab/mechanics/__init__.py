@@ -3,7 +3,8 @@
 Public entry points (the CLI, sweeps and build call these):
 
 * ``compression(p, states, stroke_mm)``, ``bending(p, center_state, load_side)``, ``stiffness(p)``:
-  documents (dicts) of the paper's tests (``loadtests``);
+  documents (dicts) of the paper's tests (``loadtests``; the bending rig in ``bending``, whose name the
+  package binds to its function: import the module's other names as ``from .bending import rig``);
 * ``files(document, measured=None) -> {name: bytes}`` and ``compare(document, csv_path)``;
 * ``fast_stiffness(p, cases)`` and ``fast_states(p)``: the linear stiffness of many designs or of all
   states at sweep speed (``linear``); ``mass_g(p)``;

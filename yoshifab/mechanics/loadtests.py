@@ -3,7 +3,8 @@
 ``compression`` presses the boom between flat plates along its axis (the base ring held, the top ring
 moved down by a rigid plate, displacement control); ``bending`` is the 3-point bending of the 5-module
 sample (end modules 111, the centre module in the state asked for, loaded at the centre on a valley
-crease or on a vertex); ``stiffness`` is the linear table of every state. Each returns a plain dict
+crease or on a vertex; its rig lives in ``bending.py``, re-exported here); ``stiffness`` is the linear
+table of every state. Each returns a plain dict
 (the document ``mechanics.json`` holds) with the names a check reads: ``initial_stiffness_N_per_mm``,
 ``first_limit`` (``load_N``, ``displacement_mm``; None when the stroke has none), ``curve``
 (``displacement_mm``, ``load_N``), ``snap_throughs``; ``load_point_stiffness_N_per_mm`` for bending; a
@@ -24,55 +25,17 @@ from ..errors import ParamError
 from ..export.png import figure_png, pyplot
 from ..params import Params
 from . import curves
+from .bending import bending
+from .documents import FITTED
+from .documents import check_states as _check_states
+from .documents import describe as _describe
+from .documents import inputs as _inputs
 from .model import DEFAULT_RESOLUTION, strip_side
 from .prestress import deploy
-from .solvers import arc_length, displacement_control
-
-#: What the one fitted figure is, where it came from (docs/mechanics.md): every document carries it.
-FITTED = {
-    "figure": "tpu.youngs_modulus_MPa",
-    "fitted_on": "tests/data/mechanics/TPU_Full_Expand_Test_1..7.csv (the pure-TPU 3-module sample, 111)",
-    "target": "its initial stiffness, 19.0 N/mm (mean of 7, 20-60 % of the first peak)",
-    "how": "the pure-TPU model is linear in E (every layer TPU), so E = E0 * 19.0 / k_model(E0)",
-}
+from .solvers import displacement_control
 
 #: Plate travel per step of a compression, mm: fine enough to place the first peak to ~2 %.
 STEP_MM = 0.1
-
-
-def _check_states(p: Params, states, default: str = "111") -> tuple[str, ...]:
-    from ..kinematics.table1 import check_states
-
-    if states is None:
-        states = (default,) * p.modules
-    if isinstance(states, str):
-        states = tuple(s.strip() for s in states.split(","))
-    try:
-        return check_states(states)
-    except ValueError as exc:
-        raise ParamError("states", str(exc), "give one state per module, e.g. 111,111,111") from None
-
-
-def _inputs(p: Params, **extra) -> dict:
-    return {"design": {k: getattr(p, k) for k in ("n", "beta_deg", "length_mm", "modules", "d1_mm", "d2_mm",
-                                                    "d3_mm", "t1_mm", "t2_mm", "t3_mm")},
-            "materials": {k: {"name": m.name, "youngs_modulus_MPa": m.youngs_modulus_MPa,
-                              "poisson_ratio": m.poisson_ratio} for k, m in (("tpu", p.tpu), ("facets", p.nylon))},
-            **extra}
-
-
-def _describe(boom, annealed: bool) -> dict:
-    m, s = boom.model, boom.stack
-    return {"kind": "bar and hinge (Liu & Paulino 2017; compliant creases after Zhu & Filipov 2019; "
-                    "panels after Filipov et al. 2017)",
-            "resolution": boom.resolution, "nodes": len(m.x0), "bars": len(m.bars), "hinges": len(m.hinges),
-            "panel_membrane_N_per_mm": s.membrane_N_per_mm, "panel_bending_Nmm": s.bending_Nmm,
-            "strip_eccentricity_mm": s.eccentricity_mm,
-            "prestress": ("crease strips at rest in the folded state 000 (annealed folded, paper 4.1)"
-                          if annealed else "none: the tested state is stress free"),
-            "leaves_out": ["viscoelasticity (rate, relaxation, the drift between repeats)",
-                           "contact between facets and with the plates beyond the end rings",
-                           "plasticity and damage of the TPU", "gravity"]}
 
 
 def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | None = None,
@@ -126,120 +89,6 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
                           for x in path.snap_throughs],
         "curve": {"displacement_mm": d.tolist(), "load_N": F.tolist()},
         "reached_mm": float(d[-1]) if len(d) else 0.0,
-        "converged": bool(path.converged),
-        "stopped": path.stopped,
-        "solver": path.method,
-        "seconds": time.perf_counter() - t0,
-    }
-
-
-def _pad_nodes(boom, module: int, where: str):
-    """The ring fixture's contact: the centre module's panel nodes on the loaded side (those within a
-    third of the module's radius of the side's outermost point, along the load), and the inward
-    load direction. ``valley``: the side of a wall's middle (the mid vertex M_0, where a wall folds);
-    ``vertex``: the opposite side, the rhombus-0 vertex line."""
-    m = boom.model
-    fac = boom.facets[12 * module:12 * module + 12]
-    centre = fac[:, :3].reshape(-1, 3).mean(axis=0)
-    target = fac[0, 0] if where == "valley" else fac[3, 3]
-    inward = centre - target
-    inward[2] = 0.0
-    inward /= np.linalg.norm(inward)
-    panel = np.flatnonzero(boom.panel_node)
-    x = m.x0[panel]
-    zlo, zhi = fac[..., 2].min(), fac[..., 2].max()
-    within = (x[:, 2] > zlo + 0.25 * (zhi - zlo)) & (x[:, 2] < zhi - 0.25 * (zhi - zlo))
-    depth = (x - target) @ inward  # 0 at the loaded point, growing inwards
-    radius = float(np.linalg.norm((target - centre)[:2]))
-    near = panel[within & (depth < radius / 3)]
-    return near, inward
-
-
-def _pad_stiffness(m, u0: np.ndarray, nodes: np.ndarray, inward: np.ndarray) -> float | None:
-    """The pad's linear stiffness at the deployed state: the tangent there, the pad's nodes moved
-    together along ``inward`` by a unit, the force it takes (one sparse factorization)."""
-    import scipy.sparse as sp
-    from scipy.sparse.linalg import splu
-
-    from .elements import free_dofs, internal
-
-    _, _, K = internal(m, u0)
-    free = free_dofs(m)
-    # The pad as a constraint: u_pad = s * inward; condense by a basis vector for the pad's DOFs.
-    pad = (3 * nodes[:, None] + np.arange(3)).ravel()
-    rest = np.setdiff1d(free, pad)
-    g = np.zeros(m.n_dofs)
-    g[pad] = np.tile(inward, len(nodes))
-    Krr = sp.csc_array(K[rest][:, rest])
-    Krp = K[rest][:, pad] @ g[pad]
-    ur = splu(Krr).solve(-Krp)
-    u = g.copy()
-    u[rest] = ur
-    k = float(g @ (K @ u))
-    return k if k > 0 else None
-
-
-def bending(p: Params, center_state: str = "111", load_side: str = "valley", span_mm: float | None = None,
-            deflection_mm: float = 0.8, steps: int = 12, resolution: int = DEFAULT_RESOLUTION,
-            annealed: bool = True, max_steps: int = 60) -> dict:
-    """The paper's 3-point bending: 5 modules (111, 111, S, 111, 111), ends held, load at the centre.
-
-    The end rings are held (the fixture's supports at the span's ends; the span is the boom's length,
-    the paper does not publish its own); the load is a rigid pad pressing a third of the centre
-    module's side at mid height towards the axis, on a valley crease or on a vertex, followed by arc
-    length to ``deflection_mm`` of pad travel or ``max_steps`` arcs (through limits and snap-backs).
-
-    Returns:
-        The document: ``load_point_stiffness_N_per_mm`` (the linear stiffness at the pad), the curve of
-        pad force against pad travel, ``first_limit`` and ``snap_throughs``.
-    """
-    import dataclasses
-
-    if load_side not in ("valley", "vertex"):
-        raise ParamError("load", f"{load_side!r} is not a load side", "use --load valley or --load vertex")
-    (center_state,) = _check_states(p, [center_state])
-    if not (deflection_mm > 0):
-        raise ParamError("deflection_mm", f"{deflection_mm!r} must be > 0", "give deflection_mm=3")
-    q = dataclasses.replace(p, modules=5)
-    states = ("111", "111", center_state, "111", "111")
-    t0 = time.perf_counter()
-    dep = deploy(q, states, resolution, annealed, free_top=False)
-    boom = dep.boom
-    m = boom.model
-    held = np.union1d(m.fixed, 3 * boom.top + 2)
-    m = dataclasses.replace(m, fixed=held)
-    nodes, inward = _pad_nodes(boom, 2, load_side)
-    # The pad moves the loaded nodes together along the inward direction's dominant axis (a rigid
-    # pad); arc length on the pad's force follows the path through its limits and snap-backs.
-    ax = int(np.argmax(np.abs(inward)))
-    sign = math.copysign(1.0, inward[ax])
-    ctrl = 3 * nodes + ax
-    k_lin = _pad_stiffness(m, dep.u, nodes, inward)
-    f = np.zeros(m.n_dofs)
-    f[ctrl] = sign / len(nodes)
-    path = arc_length(m, f, f.copy(), d_max_mm=float(deflection_mm), steps=steps, max_steps=max_steps,
-                      u0=dep.u, plate=ctrl, tol=1e-7)
-    d, F = np.asarray(path.displacement_mm, float), np.asarray(path.load_N, float)
-    ev = {"first_limit": ({"load_N": float(path.limits[0]["load_N"]),
-                           "displacement_mm": float(path.limits[0]["displacement_mm"])} if path.limits else None),
-          "snap_throughs": [{"load_N": float(x["load_N"]), "displacement_mm": float(x["displacement_mm"])}
-                            for x in path.snap_throughs]}
-    ev["initial_stiffness_N_per_mm"] = curves.initial_stiffness(
-        d, F, ev["first_limit"]["load_N"] if ev["first_limit"] else None)
-    span = span_mm if span_mm is not None else float(boom.height_mm)
-    return {
-        "test": "bending",
-        "inputs": _inputs(q, states=list(states), center_state=center_state, load_side=load_side,
-                          span_mm=span, deflection_mm=float(deflection_mm), steps=steps),
-        "model": {**_describe(boom, dep.annealed), "supports": "both end rings held (span = the boom's length)",
-                  "pad": f"{len(nodes)} nodes round the centre module's {load_side}, moved together along "
-                         f"the {'xyz'[ax]} axis"},
-        "fitted": {**FITTED, "value_MPa": p.tpu.youngs_modulus_MPa},
-        "load_point_stiffness_N_per_mm": k_lin,
-        "initial_stiffness_N_per_mm": ev["initial_stiffness_N_per_mm"],
-        "first_limit": ev["first_limit"],
-        "snap_throughs": ev["snap_throughs"],
-        "curve": {"displacement_mm": d.tolist(), "load_N": F.tolist()},
         "converged": bool(path.converged),
         "stopped": path.stopped,
         "solver": path.method,
