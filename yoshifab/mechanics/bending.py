@@ -278,7 +278,8 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
     angle = (np.asarray(path.u) - r.u0) @ r.angle
     event = lambda x: {"load_N": float(x["load_N"]), "displacement_mm": float(x["displacement_mm"]),  # noqa: E731
                        "moment_Nmm": float(x["load_N"]) * r.span_mm / 4,
-                       "angle_rad": float(angle[x["step"]]) if "step" in x else None}
+                       "angle_rad": float(angle[x["step"]]) if "step" in x else None,
+                       **({"drop_N": float(x["drop_N"])} if "drop_N" in x else {})}
     first = event(path.limits[0]) if path.limits else None
     (centre_state,) = check_states(p, [center_state])
     return {
