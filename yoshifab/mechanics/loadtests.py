@@ -238,7 +238,7 @@ def _chart(doc: dict, measured: dict | None) -> bytes:
     inp = doc.get("inputs", {})
     ax.set_title(f"{doc.get('test', '')}: {','.join(inp.get('states', []))}  "
                  f"(facets: {inp.get('materials', {}).get('facets', {}).get('name', '')})", fontsize=9)
-    ax.set_xlabel("plate travel, mm" if doc.get("test") == "compression" else "pad travel, mm")
+    ax.set_xlabel("plate travel, mm" if doc.get("test") == "compression" else "ring travel, mm")
     ax.set_ylabel("load, N")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
