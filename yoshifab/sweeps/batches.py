@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import time
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -59,6 +60,16 @@ BATCH_S, BETA_S, CASE_S = 1.0e-2, 1.0e-3, 2.0e-5
 #: the 2-core machine at load ~5: the pool 0.97-1.67x the serial wall time up to an estimated
 #: 0.24 s, 0.78x at the 798-case beta sweep's 0.36 s).
 POOL_MIN_S = 0.2
+
+
+#: A progress bar is drawn for a sweep estimated to take longer than this (CPU s; a shorter
+#: one would flash), and only on a terminal (``rich.progress``'s import alone is ~40 ms).
+PROGRESS_MIN_S = 1.0
+
+
+def shows_progress(cases: Cases) -> bool:
+    """A sweep's progress is drawn: stdout a terminal, the work above :data:`PROGRESS_MIN_S`."""
+    return sys.stdout.isatty() and estimated_s(cases) >= PROGRESS_MIN_S
 
 
 def estimated_s(cases: Cases) -> float:
@@ -166,7 +177,8 @@ def evaluate_rows(merged: dict, cases: Cases, keys: list[str], first: int):
     undecided, sure_refused = [], np.zeros(count, bool)
     todo = np.flatnonzero(~refused) if supported else np.zeros(0, np.int64)
     ns = cols["n"][todo] if "n" in cols else np.full(len(todo), base.n)
-    for n in np.unique(ns):  # the layout's arrays hold one n
+    for n in np.unique(ns, return_counts=True)[0]:  # the layout's arrays hold one n (counts: a plain
+        # np.unique imports numpy.ma, 20-60 ms of every worker's first batch)
         part = todo[ns == n]
         try:
             res = arrays.evaluate(base, {k: v[part] for k, v in cols.items()})
@@ -277,16 +289,18 @@ def batch_file(folder: Path, start: int, stop: int) -> Path:
     return folder / "batches" / f"rows-{start:09d}-{stop:09d}.parquet"
 
 
-def run_batch(task: tuple) -> dict:
-    """A worker's task: one batch, evaluated. ``task`` is (merged, its cases, first case, with the
-    mechanics' stiffness columns or not): a few kB
-    to send, whatever the batch; the rows come back as Parquet bytes (~40 bytes a case), which
-    the sweep writes, so workers on a cluster need no shared folder."""
+def run_batch(task: tuple) -> list[dict]:
+    """A worker's task: one batch, or a run of consecutive ones, evaluated at once. ``task`` is
+    (merged, its cases, first case, with the mechanics' stiffness columns or not, where each batch
+    ends within the cases): a few kB to send, whatever the batch; each batch's rows come back as
+    Parquet bytes (~40 bytes a case), which the sweep writes, so workers on a cluster need no
+    shared folder. Evaluated together, consecutive batches share the per-call cost of the array
+    math (~12 ms a batch, a third of a 100-case batch's); their rows are the same, case by case."""
     import io
 
     import pyarrow.parquet as pq
 
-    merged, cases, first, mechanics = task
+    merged, cases, first, mechanics, ends = task
     t = time.perf_counter()
     keys = CaseKeys(merged, cases, True).of(cases, 0, cases.count)
     table, slow = evaluate_rows(merged, cases, keys, first)
@@ -294,10 +308,35 @@ def run_batch(task: tuple) -> dict:
         from .stiffness import with_stiffness  # lazy: the mechanics (scipy) only for --mechanics
 
         table = with_stiffness(table, merged)
-    buf = io.BytesIO()
-    pq.write_table(table, buf)
-    return {"first": first, "count": cases.count, "counts": _counts(table), "slow": slow,
-            "seconds": time.perf_counter() - t, "parquet": buf.getvalue()}
+    out, start = [], 0
+    for stop in ends:
+        part = table.slice(start, stop - start)
+        buf = io.BytesIO()
+        pq.write_table(part, buf)
+        out.append({"first": first + start, "count": stop - start, "counts": _counts(part), "slow": 0,
+                    "seconds": 0.0, "parquet": buf.getvalue()})
+        start = stop
+    out[0].update(slow=slow, seconds=time.perf_counter() - t)  # the task's, once
+    return out
+
+
+def tasks(merged: dict, cases: Cases, todo: list[tuple[int, int]], mechanics: bool, per_task: int) -> list[tuple]:
+    """The batches ``todo`` (start, stop) as :func:`run_batch` tasks of up to ``per_task``
+    consecutive batches each."""
+    runs: list[list[tuple[int, int]]] = []
+    for s, e in todo:
+        if runs and len(runs[-1]) < per_task and runs[-1][-1][1] == s:
+            runs[-1].append((s, e))
+        else:
+            runs.append([(s, e)])
+    return [(merged, cases.slice(run[0][0], run[-1][1]), run[0][0], mechanics, [e - run[0][0] for _, e in run])
+            for run in runs]
+
+
+def batches_per_task(batch: int, todo: int, workers: int) -> int:
+    """How many batches a task takes: the sweep's batches shared evenly over the workers while
+    a task stays within :data:`BATCH` cases (its arrays' memory); one, once a batch is that big."""
+    return max(1, min(BATCH // batch, math.ceil(todo / workers)))
 
 
 def _counts(table) -> dict:
@@ -352,20 +391,26 @@ def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, execu
     check_definition(folder, want)
     batch = batch or batch_size(cases.count)
     ranges = [(s, min(s + batch, cases.count)) for s in range(0, cases.count, batch)]
-    results, tasks = [], []
+    results, todo = [], []
     for s, e in ranges:
         done = batch_file(folder, s, e).exists() and _finished(folder, s, e, keyer.of(cases, s, e))
         if done:
             results.append(done)
         else:
-            tasks.append((merged, cases.slice(s, e), s, mechanics))
-    bar = progress_bar(cases.count, sum(r["count"] for r in results)) if progress else None
+            todo.append((s, e))
+    # A killed sweep (stop_after) stops batch by batch; a Dask cluster balances its own tasks.
+    per_task = 1 if stop_after is not None or kind == "dask" else batches_per_task(
+        batch, len(todo), jobs if kind == "process" else 1)
+    work = tasks(merged, cases, todo, mechanics, per_task)
+    bar = (progress_bar(cases.count, sum(r["count"] for r in results))
+           if progress and shows_progress(cases) else None)
     try:
-        for res in as_finished(pool, run_batch, tasks, meanwhile):
-            write_atomic(batch_file(folder, res["first"], res["first"] + res["count"]), res.pop("parquet"))
-            results.append(res)
-            if bar:
-                bar[0].advance(bar[1], res["count"])
+        for out in as_finished(pool, run_batch, work, meanwhile):
+            for res in out:
+                write_atomic(batch_file(folder, res["first"], res["first"] + res["count"]), res.pop("parquet"))
+                results.append(res)
+                if bar:
+                    bar[0].advance(bar[1], res["count"])
             if stop_after is not None and len(results) >= stop_after:
                 break
     finally:
