@@ -208,7 +208,7 @@ def test_sweep_charts_are_drawn_after_the_rows_and_can_be_left_out(tmp_path, mon
     def broken(*a, **k):
         raise OSError("disk full while drawing")
 
-    monkeypatch.setattr(tables, "charts", broken)
+    monkeypatch.setattr(tables, "drawings", broken)  # in the charts process too: it is forked from here
     with pytest.raises(OSError):
         run_sweep(["beta=32:36:2", "length=40,50"], None, "table2", {}, metrics_only=True, jobs=1,
                   out=tmp_path, name="k")

@@ -14,12 +14,13 @@ from __future__ import annotations
 import shutil
 import tempfile
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Iterable
 
 from ..errors import ParamError
 from ..params import ALIASES
-from . import batches, charts, percase, tables
+from . import batches, charts, painter, percase, tables
 from .cases import Cases, base_profile, cases_from_file, check_kind, grid, parse_axis
 
 __all__ = ["SweepResult", "run_sweep", "sweep"]
@@ -71,24 +72,31 @@ def run_sweep(vary: list[str], cases_file: Path | None, profile: str, overrides:
     folder = Path(out) / f"sweep-{name}"
     copied = resume and not tables.work_folder(folder).exists()
     work = tables.start(folder, resume)  # the rows go there; the folder changes only when all is done
+    # The charts' process imports matplotlib on the second core while the rows are computed.
+    artist = (painter.start(partial(tables.pictures, spread=painter.spread), charts.prepare)
+              if draw and metrics_only else None)
     try:
-        if metrics_only:
-            done = batches.run(case_set, merged, work, jobs, executor, scheduler, mechanics=mechanics,
-                               meanwhile=charts.prepare if draw else None)
-            count, counts = done["count"], done["counts"]
-        else:
-            rows = percase.run(case_set.dicts(0, case_set.count), merged, work, metrics_only, write, jobs,
-                               executor, scheduler)
-            count, counts = len(rows), {}
-            for r in rows:
-                counts[r["status"]] = counts.get(r["status"], 0) + 1
-    except ParamError:
-        if copied:
-            shutil.rmtree(work, ignore_errors=True)
-        raise
-    varied = list(axes) or list(case_set.keys)
-    written = (tables.finish_batches(work, folder, varied, draw) if metrics_only
-               else tables.finish(rows, folder, varied, work, draw))
+        try:
+            if metrics_only:
+                done = batches.run(case_set, merged, work, jobs, executor, scheduler, mechanics=mechanics,
+                                   busy=0 if artist is None else 1)
+                count, counts = done["count"], done["counts"]
+            else:
+                rows = percase.run(case_set.dicts(0, case_set.count), merged, work, metrics_only, write, jobs,
+                                   executor, scheduler)
+                count, counts = len(rows), {}
+                for r in rows:
+                    counts[r["status"]] = counts.get(r["status"], 0) + 1
+        except ParamError:
+            if copied:
+                shutil.rmtree(work, ignore_errors=True)
+            raise
+        varied = list(axes) or list(case_set.keys)
+        written = (tables.finish_batches(work, folder, varied, draw, artist) if metrics_only
+                   else tables.finish(rows, folder, varied, work, draw))
+    finally:
+        if artist is not None:
+            artist.close()
     return SweepResult(written, count, counts)
 
 

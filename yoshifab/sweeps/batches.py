@@ -60,6 +60,11 @@ BATCH_S, BETA_S, CASE_S = 1.0e-2, 1.0e-3, 2.0e-5
 #: the 2-core machine at load ~5: the pool 0.97-1.67x the serial wall time up to an estimated
 #: 0.24 s, 0.78x at the 798-case beta sweep's 0.36 s).
 POOL_MIN_S = 0.2
+#: A sweep of less work than this leaves a core to the sweep's other work (``run``'s ``busy``:
+#: the charts' process, which imports matplotlib, ~0.35 s of a core, while the rows are computed):
+#: on two cores the rows are then computed here, beside it, not by two workers that share
+#: the two cores with it.
+BUSY_S = 1.0
 
 
 #: A progress bar is drawn for a sweep estimated to take longer than this (CPU s; a shorter
@@ -364,10 +369,12 @@ def _finished(folder: Path, start: int, stop: int, keys: list[str]) -> dict | No
 
 def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, executor: str = "process",
         scheduler: str | None = None, progress: bool = True, stop_after: int | None = None,
-        timings: dict | None = None, batch: int | None = None, mechanics: bool = False, meanwhile=None) -> dict:
+        timings: dict | None = None, batch: int | None = None, mechanics: bool = False, meanwhile=None,
+        busy: int = 0) -> dict:
     """Run every batch of a metrics-only sweep not yet in ``folder/batches`` (``mechanics``: with the
     linear stiffness columns of ``stiffness.py``; ``meanwhile``: called once the batches are handed
-    out, for work of this process's own while they run, e.g. ``charts.prepare``).
+    out, for work of this process's own while they run; ``busy``: cores the sweep's other work
+    holds meanwhile, which a sweep below :data:`BUSY_S` leaves to it, e.g. the charts' process).
 
     Returns:
         ``{"count", "counts" (status -> cases), "slow" (cases run one by one), "batches"}``.
@@ -381,8 +388,9 @@ def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, execu
     if folder.exists():
         check_definition(folder, want)
     keyer = CaseKeys(merged, cases, True)
-    small = estimated_s(cases) < POOL_MIN_S
-    kind = "serial" if executor == "process" and (jobs == 1 or small) else executor
+    work_s = estimated_s(cases)
+    jobs = max(1, jobs - busy) if work_s < BUSY_S else jobs
+    kind = "serial" if executor == "process" and (jobs == 1 or work_s < POOL_MIN_S) else executor
     if kind in ("process", "serial"):
         warm_up()  # before the fork: each worker has it from here, and the table below needs it anyway
     pool, cluster = open_executor(kind, jobs, scheduler)
@@ -401,11 +409,10 @@ def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, execu
     # A killed sweep (stop_after) stops batch by batch; a Dask cluster balances its own tasks.
     per_task = 1 if stop_after is not None or kind == "dask" else batches_per_task(
         batch, len(todo), jobs if kind == "process" else 1)
-    work = tasks(merged, cases, todo, mechanics, per_task)
     bar = (progress_bar(cases.count, sum(r["count"] for r in results))
            if progress and shows_progress(cases) else None)
     try:
-        for out in as_finished(pool, run_batch, work, meanwhile):
+        for out in as_finished(pool, run_batch, tasks(merged, cases, todo, mechanics, per_task), meanwhile):
             for res in out:
                 write_atomic(batch_file(folder, res["first"], res["first"] + res["count"]), res.pop("parquet"))
                 results.append(res)

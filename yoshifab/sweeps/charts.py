@@ -13,6 +13,7 @@ rasterized, a modest dpi (``benchmarks/bench_charts.py`` measures each).
 from __future__ import annotations
 
 import io
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -30,13 +31,11 @@ DPI = 90
 DRAWN = ("pass", "warn", "fail")
 
 
-def prepare() -> None:
-    """Import matplotlib (~0.3 s) on a thread of its own, while a sweep's rows are computed
-    (its array math holds the GIL little; a pool's workers hold none of this process's);
-    :func:`charts` then finds it imported, or waits on the import's lock for the rest."""
-    import threading
-
-    threading.Thread(target=_canvas, name="import matplotlib", daemon=True).start()
+def prepare() -> "Blank":
+    """Import matplotlib's figure and Agg canvas (~0.35 s) and make the metrics figure's
+    :func:`blank`, ahead of the rows: a sweep's charts process (``painter.py``) does this
+    while the rows are computed."""
+    return blank()
 
 
 def _canvas():
@@ -63,16 +62,23 @@ def _png(fig) -> bytes:
     return buf.getvalue()
 
 
-def charts(rows: list[dict], varied: list[str], note: str = "") -> dict[str, bytes]:
-    """PNG charts from the table (``note``: what sample of the rows they are)."""
+def drawings(rows: list[dict], varied: list[str], note: str = "", ready: "Blank | None" = None) -> dict:
+    """The charts of the table (``note``: what sample of the rows they are; ``ready``: a
+    :func:`blank` for the metrics figure), each as the function that draws its PNG: name ->
+    function, the costliest first."""
     out = {}
     if varied:
-        out["metrics.png"] = metrics_png(rows, varied, note)
+        out["metrics.png"] = lambda: metrics_png(rows, varied, note, ready)
     if len(varied) >= 2:
-        out["status-map.png"] = status_png(rows, varied[:2], note)
+        out["status-map.png"] = lambda: status_png(rows, varied[:2], note)
     if any(r.get("triangles") for r in rows):
-        out["time-vs-triangles.png"] = time_png(rows)
+        out["time-vs-triangles.png"] = lambda: time_png(rows)
     return out
+
+
+def charts(rows: list[dict], varied: list[str], note: str = "") -> dict[str, bytes]:
+    """PNG charts from the table (``note``: what sample of the rows they are)."""
+    return {name: draw() for name, draw in drawings(rows, varied, note).items()}
 
 
 def _fmt(v) -> str:
@@ -97,12 +103,51 @@ def plan_axes(rows: list[dict], varied: list[str]) -> tuple[str, str | None, str
     return x, colour, style, held
 
 
-def metrics_png(rows: list[dict], varied: list[str], note: str = "") -> bytes:
+#: The metrics figure's text sizes, as rcParams: a tick is made as its axis is drawn (in
+#: ``savefig``), with these; set afterwards (``tick_params``), every tick is restyled.
+METRICS_STYLE = {"xtick.labelsize": 7, "ytick.labelsize": 7, "axes.titlesize": 9, "axes.labelsize": 8}
+
+
+@dataclass(frozen=True)
+class Blank:
+    """The metrics figure before its rows: the figure, its 2 x 4 grid, a panel per metric and
+    the colour bar's axes (in the last cell). Its making is ~0.04 s of the figure's ~0.3 s: a
+    sweep's charts process makes it while the rows are computed (:func:`prepare`)."""
+
+    fig: object
+    grid: object
+    panels: tuple
+    bar: object
+
+
+def blank() -> Blank:
+    """A new :class:`Blank` (one figure, drawn once)."""
+    from matplotlib import rc_context
+
+    figure, canvas = _canvas()
+    with rc_context(METRICS_STYLE):
+        fig = figure(figsize=(13, 6), dpi=DPI)
+        canvas(fig)
+        grid = fig.add_gridspec(2, 4, left=0.06, right=0.985, bottom=0.09, top=0.88, wspace=0.42, hspace=0.32)
+        panels = tuple(fig.add_subplot(grid[i // 4, i % 4]) for i in range(len(METRICS)))
+        spare = grid[1, 3].get_position(fig)
+        bar = fig.add_axes((spare.x0 + 0.5 * spare.width, spare.y0, 0.06 * spare.width, spare.height))
+    return Blank(fig, grid, panels, bar)
+
+
+def metrics_png(rows: list[dict], varied: list[str], note: str = "", ready: Blank | None = None) -> bytes:
     """Each metric against the axis with the most values; one line per value of
-    the other axes, coloured on a scale (its bar in the spare panel)."""
-    from matplotlib import colormaps
+    the other axes, coloured on a scale (its bar in the eighth panel's place);
+    on ``ready`` (a :func:`blank`, used up) if given.
+
+    Drawn the cheap way: seven axes, no eighth to hide (the bar's and the
+    legend's place is the grid's last cell), each panel's lines one
+    ``LineCollection``, the text sizes set before any tick exists, at most five
+    ticks an axis, and the x tick labels once a column (its panels share x).
+    """
+    from matplotlib import colormaps, rc_context
     from matplotlib.collections import LineCollection
-    from matplotlib.colors import Normalize
+    from matplotlib.colors import ListedColormap, Normalize
     from matplotlib.ticker import MaxNLocator as ticks
 
     ok = [r for r in rows if r["status"] in DRAWN]
@@ -111,63 +156,72 @@ def metrics_png(rows: list[dict], varied: list[str], note: str = "") -> bytes:
     cvals = _values(ok, colour) if colour else [None]
     svals = _values(ok, style) if style else [None]
     numeric = colour is not None and all(isinstance(v, (int, float)) for v in cvals)
-    from matplotlib.colors import ListedColormap
-
     cmap = ListedColormap(colormaps["viridis"](np.linspace(0, 0.9, 256)))  # no pale yellow on white
     norm = Normalize(min(cvals), max(cvals) if max(cvals) > min(cvals) else min(cvals) + 1) if numeric else None
     tint = {v: cmap(norm(v)) if numeric else cmap(i / max(len(cvals) - 1, 1)) for i, v in enumerate(cvals)}
     groups: dict[tuple, list[dict]] = {}
     for r in ok:
         groups.setdefault((r.get(colour) if colour else None, r.get(style) if style else None), []).append(r)
-    fig, axes = _figure(2, 4, figsize=(13, 6), dpi=DPI)
-    fig.subplots_adjust(left=0.06, right=0.985, bottom=0.09, top=0.88, wspace=0.42, hspace=0.32)
-    for ax, (m, label) in zip(axes.ravel(), METRICS.items()):
-        for s in svals:
-            segs, cols = [], []
-            for c in cvals:
-                pts = sorted((float(r[x]), r[m]) for r in groups.get((c, s), []) if r.get(m) is not None)
-                if pts:
-                    segs.append(np.asarray(pts, float))
-                    cols.append(tint[c])
-            if segs:
-                ax.add_collection(LineCollection(segs, colors=cols, linewidths=1.1,
-                                                 linestyles=STYLES[svals.index(s)] if style else "-"))
-        if len(ok) <= 60:  # few cases: the cases themselves as dots
-            ax.plot([float(r[x]) for r in ok if r.get(m) is not None], [r[m] for r in ok if r.get(m) is not None],
-                    ".", ms=3, color="k", alpha=0.5)
-        ax.autoscale_view()
-        ax.set_xlabel(x, fontsize=8)
-        # A title at a fixed height: matplotlib otherwise measures every tick
-        # label of the axes to place it (a third of the figure's cost).
-        ax.set_title(label, fontsize=9, y=1.0, pad=3)
-        ax.xaxis.set_major_locator(ticks(5))
-        ax.yaxis.set_major_locator(ticks(5))
-        ax.tick_params(labelsize=7)
-    spare = axes.ravel()[-1]
-    spare.axis("off")
-    if colour is not None:
-        from matplotlib.cm import ScalarMappable
+    xs = [float(r[x]) for r in ok]
+    # One x range for every panel (matplotlib's 5 % margins), so that a column's panels share it.
+    span = (min(xs) - 0.05 * (max(xs) - min(xs)), max(xs) + 0.05 * (max(xs) - min(xs))) if xs else None
+    with rc_context(METRICS_STYLE):
+        ready = ready if ready is not None else blank()
+        fig, grid, panels, cax = ready.fig, ready.grid, ready.panels, ready.bar
+        for i, (ax, (m, label)) in enumerate(zip(panels, METRICS.items())):
+            for s in svals:
+                segs, cols = [], []
+                for c in cvals:
+                    pts = sorted((float(r[x]), r[m]) for r in groups.get((c, s), []) if r.get(m) is not None)
+                    if pts:
+                        segs.append(np.asarray(pts, float))
+                        cols.append(tint[c])
+                if segs:
+                    ax.add_collection(LineCollection(segs, colors=cols, linewidths=1.1,
+                                                     linestyles=STYLES[svals.index(s)] if style else "-"))
+            if len(ok) <= 60:  # few cases: the cases themselves as dots
+                ax.plot([float(r[x]) for r in ok if r.get(m) is not None],
+                        [r[m] for r in ok if r.get(m) is not None], ".", ms=3, color="k", alpha=0.5)
+            if span is not None and span[1] > span[0]:
+                ax.set_xlim(*span)
+                ax.autoscale_view(scalex=False)
+            else:
+                ax.autoscale_view()
+            if i + 4 < len(METRICS):  # the panel below reads the same x: its labels say it
+                ax.xaxis.set_tick_params(labelbottom=False)
+            else:
+                ax.set_xlabel(x)
+            # A title at a fixed height: matplotlib otherwise measures every tick
+            # label of the axes to place it (a third of the figure's cost).
+            ax.set_title(label, y=1.0, pad=3)
+            ax.xaxis.set_major_locator(ticks(4))
+            ax.yaxis.set_major_locator(ticks(4))
+        spare = grid[1, 3].get_position(fig)  # the last cell: the colour bar, the line styles
+        if colour is not None:
+            from matplotlib.cm import ScalarMappable
 
-        if numeric:
-            bar = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=spare, fraction=0.5, aspect=14,
-                               ticks=cvals if len(cvals) <= 8 else None)
+            if numeric:
+                bar = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), cax=cax,
+                                   ticks=cvals if len(cvals) <= 8 else None)
+            else:
+                bar = fig.colorbar(ScalarMappable(Normalize(0, max(len(cvals) - 1, 1)), cmap), cax=cax,
+                                   ticks=range(len(cvals)))
+                bar.ax.set_yticklabels([_fmt(v) for v in cvals])
+            bar.set_label(f"line colour: {colour}")
         else:
-            bar = fig.colorbar(ScalarMappable(Normalize(0, max(len(cvals) - 1, 1)), cmap), ax=spare,
-                               fraction=0.5, aspect=14, ticks=range(len(cvals)))
-            bar.ax.set_yticklabels([_fmt(v) for v in cvals])
-        bar.set_label(f"line colour: {colour}", fontsize=8)
-        bar.ax.tick_params(labelsize=7)
-    if style is not None:
-        from matplotlib.lines import Line2D
+            fig.delaxes(cax)
+        if style is not None:
+            from matplotlib.lines import Line2D
 
-        spare.legend([Line2D([], [], color="k", ls=STYLES[i]) for i in range(len(svals))],
-                     [f"{style} = {_fmt(v)}" for v in svals], loc="center left", fontsize=7, frameon=False)
-    head = (f"{len(ok)} cases against {x}" + (f", a line per {colour}" if colour else "")
-            + (f" and {style} (line style)" if style else ""))
-    if held:
-        head += "; held at " + ", ".join(f"{k} = {_fmt(v)}" for k, v in held.items()) + " (all in results.csv)"
-    fig.suptitle(head + (f"\n{note}" if note else ""), fontsize=9)
-    return _png(fig)
+            fig.legend([Line2D([], [], color="k", ls=STYLES[i]) for i in range(len(svals))],
+                       [f"{style} = {_fmt(v)}" for v in svals], loc="center left", fontsize=7, frameon=False,
+                       bbox_to_anchor=(spare.x0, spare.y0 + spare.height / 2))
+        head = (f"{len(ok)} cases against {x}" + (f", a line per {colour}" if colour else "")
+                + (f" and {style} (line style)" if style else ""))
+        if held:
+            head += "; held at " + ", ".join(f"{k} = {_fmt(v)}" for k, v in held.items()) + " (all in results.csv)"
+        fig.suptitle(head + (f"\n{note}" if note else ""), fontsize=9)
+        return _png(fig)
 
 
 def status_png(rows: list[dict], axes: list[str], note: str = "") -> bytes:

@@ -23,7 +23,7 @@ import numpy as np
 from ..export.write import install, write_atomic, write_files
 from ..params import DESIGN_KEYS
 from .batches import batch_files, read_batch, schema
-from .charts import charts
+from .charts import drawings
 from .record import METRICS
 
 
@@ -92,23 +92,32 @@ def finish(rows: list[dict], folder: Path, varied: list[str], work: Path | None 
     return written + (draw_charts(folder, rows, varied) if draw else [])
 
 
-def draw_charts(folder: Path, rows: list[dict], varied: list[str], note: str = "") -> list[Path]:
-    """The charts of a finished sweep, each written atomically into its folder.
-
-    They are drawn after the table is in place: a chart is a picture of the
-    rows, and a kill while drawing (the slowest part of a small sweep) must
-    not cost the rows.
-    """
-    pictures = charts(rows, varied, note)
+def pictures(rows: list[dict], varied: list[str], note: str = "", spread=None, ready=None) -> dict[str, bytes]:
+    """A sweep's charts as PNG bytes by name (``spread``: runs the drawing functions, e.g.
+    ``painter.spread`` on two cores; ``ready``: ``charts.prepare``'s blank metrics figure)."""
+    jobs = drawings(rows, varied, note, ready)
     if rows and any(k.startswith("k111_") for k in rows[0]):  # the mechanics' columns: stiffness against mass
         from .stiffness import stiffness_chart  # lazy, as the columns are
 
-        chart = stiffness_chart(rows)
-        if chart:
-            pictures["stiffness-vs-mass.png"] = chart
-    for name, data in pictures.items():
+        jobs["stiffness-vs-mass.png"] = lambda: stiffness_chart(rows)
+    drawn = spread(list(jobs.values())) if spread else [draw() for draw in jobs.values()]
+    return {name: data for name, data in zip(jobs, drawn) if data}
+
+
+def draw_charts(folder: Path, rows: list[dict], varied: list[str], note: str = "") -> list[Path]:
+    """The charts of a finished sweep, each written atomically into its folder.
+
+    They are written after the table is in place: a chart is a picture of the
+    rows, and a kill while drawing (the slowest part of a small sweep) must
+    not cost the rows.
+    """
+    return write_pictures(folder, pictures(rows, varied, note))
+
+
+def write_pictures(folder: Path, drawn: dict[str, bytes]) -> list[Path]:
+    for name, data in drawn.items():
         write_atomic(folder / name, data)
-    return [folder / name for name in pictures]
+    return [folder / name for name in drawn]
 
 
 #: Charts draw at most this many rows (evenly spaced by case): a picture of a
@@ -116,10 +125,11 @@ def draw_charts(folder: Path, rows: list[dict], varied: list[str], note: str = "
 CHART_ROWS = 20000
 
 
-def finish_batches(folder: Path, target: Path, varied: list[str], draw: bool = True) -> list[Path]:
+def finish_batches(folder: Path, target: Path, varied: list[str], draw: bool = True, artist=None) -> list[Path]:
     """Write the table (Parquet, CSV) from the batch files of the work folder
     ``folder``, streaming, put it at ``target`` in one step, then draw the
-    charts (``draw``) from an even sample of the rows."""
+    charts (``draw``) from an even sample of the rows: by ``artist`` (a
+    ``painter.start``'s, which has matplotlib imported by now) if given."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
@@ -139,6 +149,12 @@ def finish_batches(folder: Path, target: Path, varied: list[str], draw: bool = T
     extra = [] if not files else [f for f in pq.read_schema(files[0]) if f.name not in schema().names]
     names = list(METRICS) + [k for k in DESIGN_KEYS if filled[k]] + [f.name for f in extra]  # extra: --mechanics
     step = max(1, math.ceil(total / CHART_ROWS))
+    early = draw and artist is not None and step == 1
+    # Every row a chart's (a small sweep): the rows go to the charts' process first, which draws
+    # while the table is written here; the pictures are written once the table is in place.
+    held = [read_batch(f).select(names) for f in files] if early else None
+    if early:
+        artist.submit([r for t in held for r in t.to_pylist()], varied, "")
     sample, seen = [], 0
     parquet_tmp, csv_tmp = folder / ".results.parquet.part", folder / ".results.csv.part"
     writer = pq.ParquetWriter(parquet_tmp, pa.schema([schema().field(n) for n in names[:len(names) - len(extra)]]
@@ -146,12 +162,13 @@ def finish_batches(folder: Path, target: Path, varied: list[str], draw: bool = T
     try:
         with open(csv_tmp, "wb") as out:
             out.write((",".join(names) + "\n").encode())
-            for f in files:
-                t = read_batch(f).select(names)
+            for t in held if early else (read_batch(f).select(names) for f in files):
                 writer.write_table(t)
                 pacsv.write_csv(t, out, pacsv.WriteOptions(include_header=False))
                 first = (-seen) % step
-                if step == 1:
+                if early or not draw:
+                    pass
+                elif step == 1:
                     sample.extend(t.to_pylist())
                 elif first < t.num_rows:  # (take imports pyarrow.compute: only for a sample)
                     sample.extend(t.take(np.arange(first, t.num_rows, step)).to_pylist())
@@ -161,6 +178,11 @@ def finish_batches(folder: Path, target: Path, varied: list[str], draw: bool = T
     os.replace(parquet_tmp, folder / "results.parquet")
     os.replace(csv_tmp, folder / "results.csv")
     install(folder, target)
-    note = f"every {step}th of {total} cases" if step > 1 else ""
-    return ([target / "results.csv", target / "results.parquet"]
-            + (draw_charts(target, sample, varied, note) if draw else []))
+    written = [target / "results.csv", target / "results.parquet"]
+    if not draw:
+        return written
+    if artist is None:
+        return written + draw_charts(target, sample, varied, f"every {step}th of {total} cases" if step > 1 else "")
+    if not early:
+        artist.submit(sample, varied, f"every {step}th of {total} cases")
+    return written + write_pictures(target, artist.result())
