@@ -131,7 +131,12 @@ def strip_fold(d: float, d3: float, t1: float, t2: float, t3: float, fold_deg: f
 
 
 def strip_folds(d, d3, t1, t2, t3, fold_deg, length: float = 15.0) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`strip_fold`'s nylon clearance and wall squash (mm) over arrays (broadcast together)."""
+    """:func:`strip_fold`'s nylon clearance and wall squash (mm) over arrays (broadcast together).
+
+    The points and vectors are kept as their x and y arrays: a sum over an axis of two
+    (``(a * b).sum(-1)``) is numpy's slowest way to add two numbers, and it is these very
+    products and sums, in this order, so the answers are the same to the bit.
+    """
     d, d3, t1, t2, t3, rho = np.broadcast_arrays(*(np.asarray(x, float) for x in (d, d3, t1, t2, t3,
                                                                                   np.radians(fold_deg))))
     zn = t3 / 2
@@ -140,14 +145,16 @@ def strip_folds(d, d3, t1, t2, t3, fold_deg, length: float = 15.0) -> tuple[np.n
     ex = np.where(flat, d / 2, -d / 2 + r * np.sin(rho))
     ey = np.where(flat, zn, zn + r - r * np.cos(rho))
     tx, ty = np.where(flat, 1.0, np.cos(rho)), np.where(flat, 0.0, np.sin(rho))
-    left = (np.stack([-d / 2, zn], -1), np.stack([-np.ones_like(d), 0 * d], -1), np.stack([0 * d, np.ones_like(d)], -1))
-    right = (np.stack([ex, ey], -1), np.stack([tx, ty], -1), np.stack([-ty, tx], -1))
+    one, zero = np.ones_like(d), 0 * d
+    left = ((-d / 2, zn), (-one, zero), (zero, one))          # origin, u, v: (x, y) each
+    right = ((ex, ey), (tx, ty), (-ty, tx))
 
     def rect(frame, s0, s1, w0, w1):
-        o, u, v = frame
-        s = np.stack([s0, s1, s1, s0], -1)[..., None]
-        w = np.stack([w0, w0, w1, w1], -1)[..., None]
-        return o[..., None, :] + s * u[..., None, :] + (w - zn[..., None, None]) * v[..., None, :]
+        (ox, oy), (ux, uy), (vx, vy) = frame
+        s = np.stack([s0, s1, s1, s0], -1)
+        w = np.stack([w0, w0, w1, w1], -1) - zn[..., None]
+        return (ox[..., None] + s * ux[..., None] + w * vx[..., None],
+                oy[..., None] + s * uy[..., None] + w * vy[..., None])
 
     ny = (d3, d3 + length, t3, t3 + t1)
     wa = (0 * d3, d3, t3, t3 + t1 + t2)
@@ -158,39 +165,40 @@ def strip_folds(d, d3, t1, t2, t3, fold_deg, length: float = 15.0) -> tuple[np.n
     return clear, np.maximum(_sat_overlaps(lw, rw), 0.0)
 
 
-def _sat_overlaps(pa: np.ndarray, pb: np.ndarray) -> np.ndarray:
-    """:func:`_sat_overlap` over arrays of quadrilaterals (..., 4, 2)."""
+def _sat_overlaps(pa, pb) -> np.ndarray:
+    """:func:`_sat_overlap` over arrays of quadrilaterals, each its corners' (x, y) arrays (..., 4)."""
     best = None
-    for poly in (pa, pb):
-        e = np.roll(poly, -1, axis=-2) - poly
-        ax = np.stack([-e[..., 1], e[..., 0]], -1) / np.linalg.norm(e, axis=-1, keepdims=True)  # (..., 4, 2)
-        sa = (pa[..., :, None, :] * ax[..., None, :, :]).sum(-1)  # (..., corner, axis)
-        sb = (pb[..., :, None, :] * ax[..., None, :, :]).sum(-1)
+    for px, py in (pa, pb):
+        ex, ey = np.roll(px, -1, axis=-1) - px, np.roll(py, -1, axis=-1) - py
+        n = np.sqrt(ex * ex + ey * ey)  # np.linalg.norm of the edge
+        ax, ay = -ey / n, ex / n                                           # (..., 4) the edges' normals
+        sa = pa[0][..., :, None] * ax[..., None, :] + pa[1][..., :, None] * ay[..., None, :]  # (..., corner, axis)
+        sb = pb[0][..., :, None] * ax[..., None, :] + pb[1][..., :, None] * ay[..., None, :]
         o = (np.minimum(sa.max(-2), sb.max(-2)) - np.maximum(sa.min(-2), sb.min(-2))).min(-1)
         best = o if best is None else np.minimum(best, o)
     return best
 
 
-def _distances(pa: np.ndarray, pb: np.ndarray) -> np.ndarray:
+def _distances(pa, pb) -> np.ndarray:
     """:func:`_distance`: nearest corner to edge, both ways."""
     best = None
-    for p, q in ((pa, pb), (pb, pa)):
-        a, b = q, np.roll(q, -1, axis=-2)
-        ab = b - a
-        t = ((p[..., :, None, :] - a[..., None, :, :]) * ab[..., None, :, :]).sum(-1) / (ab * ab).sum(-1)[..., None, :]
+    for (px, py), (qx, qy) in ((pa, pb), (pb, pa)):
+        abx, aby = np.roll(qx, -1, axis=-1) - qx, np.roll(qy, -1, axis=-1) - qy
+        dx, dy = px[..., :, None] - qx[..., None, :], py[..., :, None] - qy[..., None, :]
+        t = (dx * abx[..., None, :] + dy * aby[..., None, :]) / (abx * abx + aby * aby)[..., None, :]
         t = np.clip(t, 0.0, 1.0)
-        near = a[..., None, :, :] + t[..., None] * ab[..., None, :, :]
-        o = np.sqrt(((p[..., :, None, :] - near) ** 2).sum(-1)).min((-1, -2))
+        nx, ny = qx[..., None, :] + t * abx[..., None, :], qy[..., None, :] + t * aby[..., None, :]
+        o = np.sqrt((px[..., :, None] - nx) ** 2 + (py[..., :, None] - ny) ** 2).min((-1, -2))
         best = o if best is None else np.minimum(best, o)
     return best
 
 
-def _overlaps(p: np.ndarray, frame, s0, s1, top, zn) -> np.ndarray:
+def _overlaps(p, frame, s0, s1, top, zn) -> np.ndarray:
     """:func:`_overlap`: how far corners of ``p`` reach past the face ``w = top`` of the panel in ``frame``."""
-    o, u, v = frame
-    c = p - o[..., None, :]
-    s = (c * u[..., None, :]).sum(-1)
-    w = (c * v[..., None, :]).sum(-1) + zn[..., None]
+    (ox, oy), (ux, uy), (vx, vy) = frame
+    cx, cy = p[0] - ox[..., None], p[1] - oy[..., None]
+    s = cx * ux[..., None] + cy * uy[..., None]
+    w = cx * vx[..., None] + cy * vy[..., None] + zn[..., None]
     within = (s >= s0[..., None] - 1e-12) & (s <= s1[..., None] + 1e-12)
     return np.where(within, top[..., None] - w, 0.0).max(-1).clip(min=0.0)
 

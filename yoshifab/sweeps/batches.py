@@ -282,9 +282,11 @@ def _refused_table(sch, first, rows, keys, reasons, cases, vals, idx, seconds, b
 
 
 def warm_up() -> None:
-    """What every batch needs, once: pyarrow's Parquet writer (~60 ms to import) and the printed
+    """What every batch needs, once: pyarrow's Parquet writer (~60 ms to import), numpy.ma (~25 ms:
+    ``pa.array`` of a numpy array imports it, to ask whether the array is masked) and the printed
     sample's fold report (a rigid-module solve). A process pool's workers are forked from the
-    process that ran this and have both; otherwise each would import and solve again."""
+    process that ran this and have them all; otherwise each would import and solve again."""
+    import numpy.ma  # noqa: F401
     import pyarrow.parquet  # noqa: F401
 
     arrays.warm_up()

@@ -120,6 +120,15 @@ def write_pictures(folder: Path, drawn: dict[str, bytes]) -> list[Path]:
     return [folder / name for name in drawn]
 
 
+#: A sweep of at most this many batch files keeps them open while its table is written.
+KEEP_OPEN = 64
+
+
+def _read(f, names: list[str]):
+    """A batch file's (a path or an open ``ParquetFile``) columns ``names``, in that order."""
+    return (read_batch(f) if isinstance(f, Path) else f.read(columns=names)).select(names)
+
+
 #: Charts draw at most this many rows (evenly spaced by case): a picture of a
 #: million points says no more than one of twenty thousand, and costs minutes.
 CHART_ROWS = 20000
@@ -134,10 +143,12 @@ def finish_batches(folder: Path, target: Path, varied: list[str], draw: bool = T
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
 
-    files = batch_files(folder)
+    paths = batch_files(folder)
+    # A small sweep's files are opened once, for their footers and then their rows (~1 ms a file).
+    files = [pq.ParquetFile(f) for f in paths] if len(paths) <= KEEP_OPEN else paths
     total, filled = 0, dict.fromkeys(DESIGN_KEYS, 0)
     for f in files:  # which parameters any row has, from the files' footers (no column read)
-        meta = pq.ParquetFile(f).metadata
+        meta = pq.read_metadata(f) if isinstance(f, Path) else f.metadata
         total += meta.num_rows
         where = {meta.schema.column(j).name: j for j in range(meta.num_columns)}
         for g in range(meta.num_row_groups):
@@ -146,23 +157,23 @@ def finish_batches(folder: Path, target: Path, varied: list[str], draw: bool = T
                 stats = group.column(where[name]).statistics
                 nulls = stats.null_count if stats is not None and stats.has_null_count else 0
                 filled[name] += group.num_rows - nulls
-    extra = [] if not files else [f for f in pq.read_schema(files[0]) if f.name not in schema().names]
+    own = schema()
+    extra = [] if not files else [f for f in pq.read_schema(paths[0]) if f.name not in own.names]
     names = list(METRICS) + [k for k in DESIGN_KEYS if filled[k]] + [f.name for f in extra]  # extra: --mechanics
     step = max(1, math.ceil(total / CHART_ROWS))
     early = draw and artist is not None and step == 1
     # Every row a chart's (a small sweep): the rows go to the charts' process first, which draws
     # while the table is written here; the pictures are written once the table is in place.
-    held = [read_batch(f).select(names) for f in files] if early else None
+    held = [_read(f, names) for f in files] if early else None
     if early:
         artist.submit([r for t in held for r in t.to_pylist()], varied, "")
     sample, seen = [], 0
     parquet_tmp, csv_tmp = folder / ".results.parquet.part", folder / ".results.csv.part"
-    writer = pq.ParquetWriter(parquet_tmp, pa.schema([schema().field(n) for n in names[:len(names) - len(extra)]]
-                                                     + extra))
+    writer = pq.ParquetWriter(parquet_tmp, pa.schema([own.field(n) for n in names[:len(names) - len(extra)]] + extra))
     try:
         with open(csv_tmp, "wb") as out:
             out.write((",".join(names) + "\n").encode())
-            for t in held if early else (read_batch(f).select(names) for f in files):
+            for t in held if early else (_read(f, names) for f in files):
                 writer.write_table(t)
                 pacsv.write_csv(t, out, pacsv.WriteOptions(include_header=False))
                 first = (-seen) % step
@@ -175,6 +186,9 @@ def finish_batches(folder: Path, target: Path, varied: list[str], draw: bool = T
                 seen += t.num_rows
     finally:
         writer.close()
+        for f in files:
+            if not isinstance(f, Path):
+                f.close()
     os.replace(parquet_tmp, folder / "results.parquet")
     os.replace(csv_tmp, folder / "results.csv")
     install(folder, target)
