@@ -239,11 +239,11 @@ def _columns(sch, first, rows, keys, seconds, status, reasons, value):
     and time here; every other column from ``value(name, type)``."""
     import pyarrow as pa
 
-    own = {"case": lambda: pa.array(first + rows, pa.int64()),
+    own = {"case": lambda: arrow(first + rows, pa.int64()),
            "key": lambda: pa.array([keys[i] for i in rows.tolist()], pa.string()),
            "status": lambda: pa.array(status[rows].tolist(), pa.string()),
            "reasons": lambda: pa.array(reasons[rows].tolist(), pa.string()),
-           "seconds": lambda: pa.array(np.full(len(rows), round(seconds, 6)), pa.float64())}
+           "seconds": lambda: arrow(np.full(len(rows), round(seconds, 6)), pa.float64())}
     return pa.table({f.name: own[f.name]() if f.name in own else value(f.name, f.type) for f in sch}, schema=sch)
 
 
@@ -257,10 +257,27 @@ def _table(sch, first, rows, keys, status, reasons, metrics, seconds):
         v = metrics[name][rows]
         if kind == pa.float64():
             v = v.astype(float)
-            return pa.array(v, kind, mask=np.isnan(v))
-        return pa.array(v, kind)
+            return arrow(v, kind, np.isnan(v))
+        return arrow(v, kind)
 
     return _columns(sch, first, rows, keys, seconds, status, reasons, value)
+
+
+def arrow(values: np.ndarray, kind, null=None):
+    """``pa.array(values, kind, mask=null)`` from the array's memory (``pa.Array.from_buffers``):
+    pyarrow's numpy path asks whether the array is masked, and that first question imports
+    numpy.ma (~25 ms of a small sweep's every process). Float, integer and bool columns so; any
+    other kind (or an array of another dtype) through a list."""
+    import pyarrow as pa
+
+    nulls = 0 if null is None else int(np.count_nonzero(null))
+    valid = pa.py_buffer(np.packbits(~null, bitorder="little")) if nulls else None
+    dtype = {pa.float64(): np.float64, pa.int64(): np.int64, pa.bool_(): np.bool_}.get(kind)
+    if dtype is None or values.dtype != dtype:
+        listed = values.tolist()
+        return pa.array([None if n else v for v, n in zip(listed, null.tolist())] if nulls else listed, kind)
+    data = np.packbits(values, bitorder="little") if dtype is np.bool_ else np.ascontiguousarray(values)
+    return pa.Array.from_buffers(kind, len(values), [valid, pa.py_buffer(data)], null_count=nulls)
 
 
 def _refused_table(sch, first, rows, keys, reasons, cases, vals, idx, seconds, built, design):
@@ -282,11 +299,9 @@ def _refused_table(sch, first, rows, keys, reasons, cases, vals, idx, seconds, b
 
 
 def warm_up() -> None:
-    """What every batch needs, once: pyarrow's Parquet writer (~60 ms to import), numpy.ma (~25 ms:
-    ``pa.array`` of a numpy array imports it, to ask whether the array is masked) and the printed
+    """What every batch needs, once: pyarrow's Parquet writer (~60 ms to import) and the printed
     sample's fold report (a rigid-module solve). A process pool's workers are forked from the
-    process that ran this and have them all; otherwise each would import and solve again."""
-    import numpy.ma  # noqa: F401
+    process that ran this and have both; otherwise each would import and solve again."""
     import pyarrow.parquet  # noqa: F401
 
     arrays.warm_up()
