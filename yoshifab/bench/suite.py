@@ -90,6 +90,20 @@ def _measured(args: list[str]) -> tuple[float, float]:
     return float(dt), int(kb) / 1024
 
 
+def _sweeps_798(tmp: str, repeat: int) -> dict[str, float]:
+    """Issue 28's 798-case beta x L sweep, with its charts and ``--no-charts``, taken in turn
+    ``repeat`` times (after one unmeasured run of each): the median wall time of each."""
+    commands = {extra: [sys.executable, "-m", "yoshifab.cli", *SWEEP_798, *extra.split(", ")[1:], "--out", tmp]
+                for extra in ("", ", --no-charts")}
+    for args in commands.values():
+        subprocess.run(args, capture_output=True, env=_ENV)  # writes the bytecode cache; not measured
+    runs: dict[str, list[float]] = {k: [] for k in commands}
+    for _ in range(repeat):
+        for k, args in commands.items():
+            runs[k].append(_measured(args)[0])
+    return {k: statistics.median(v) for k, v in runs.items()}
+
+
 def median_time(fn, repeat):
     runs = []
     for _ in range(repeat):
@@ -358,9 +372,9 @@ def budgets(quick: bool, repeat: int, tmp: str, whole: dict, plan: dict, sweep_r
     measured["sweep metrics-only, one core (cases/s)"] = pick[("metrics-only", "serial")]["running"]
     measured["sweep metrics-only, 2 workers (cases/s)"] = pick[("metrics-only", "process")]["whole"]
     measured["sweep full builds (cases/s)"] = pick[("full build", "process")]["whole"]
-    for extra in ([], ["--no-charts"]):  # the beta sweep a designer runs, the whole command
-        measured["whole sweep, 798-case beta x L metrics-only" + "".join(f", {e}" for e in extra) + " (s)"] = \
-            whole_process([sys.executable, "-m", "yoshifab.cli", *SWEEP_798, *extra, "--out", tmp], repeat)[0]
+    # the beta sweep a designer runs, the whole command, with its charts and without taken in turn
+    for extra, t in _sweeps_798(tmp, repeat).items():
+        measured[f"whole sweep, 798-case beta x L metrics-only{extra} (s)"] = t
     for depth, r in ratios.items():  # interleaved runs (dask_ratio): one scan's pair is noise on 2 cores
         measured[f"Dask / process pool, {depth} (ratio)"] = r["median"]
     rows = []
