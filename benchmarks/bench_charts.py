@@ -3,13 +3,15 @@
 The rows are the 798-case beta x L sweep of issue 28
 (``--vary beta=31.72:45:0.05 --vary length=40,50,60 --metrics-only``), made
 once through the Python API; each chart is then drawn ``--repeat`` times and
-the median said. ``--ref COMMIT`` draws the same rows with the charts module
-of that commit too (e.g. ``main``: the three figures before this change),
+the median said (CPU and wall: the machine is shared), with matplotlib's import
+in a fresh process, and the metrics figure's blank (the axes, made ahead by the
+sweep's charts process while the rows are computed) apart. ``--ref COMMIT``
+draws the same rows with the charts module of that commit too (e.g. ``main``),
 interleaved with the current one. ``--whole`` times the command itself,
 ``--no-charts`` and with charts interleaved, with PYTHONDONTWRITEBYTECODE
 unset (a user's setting: the package's bytecode is cached).
 
-    python benchmarks/bench_charts.py --ref 4a89a61 --whole
+    python benchmarks/bench_charts.py --ref 372ada2 --whole
 """
 
 from __future__ import annotations
@@ -36,37 +38,54 @@ def rows() -> list[dict]:
 
 
 def charts_at(commit: str):
-    """The ``charts`` function of ``yoshifab/sweeps/charts.py`` as it was at ``commit``."""
+    """``yoshifab/sweeps/charts.py`` as it was at ``commit``, as a module."""
     text = subprocess.run(["git", "-C", str(ROOT), "show", f"{commit}:yoshifab/sweeps/charts.py"],
                           check=True, capture_output=True, text=True).stdout
     spec = importlib.util.spec_from_loader("yoshifab.sweeps.charts_ref", loader=None)
     mod = importlib.util.module_from_spec(spec)
     mod.__package__ = "yoshifab.sweeps"
+    sys.modules[spec.name] = mod  # (a dataclass in it looks its module up)
     exec(compile(text, f"{commit}:charts.py", "exec"), mod.__dict__)
-    return mod.charts
+    return mod
+
+
+def time_import(repeat: int) -> None:
+    """matplotlib's figure and Agg canvas imported in a fresh process that has numpy (as the
+    sweep's charts process has), CPU seconds, median of ``repeat``."""
+    code = ("import time, numpy; t = time.process_time(); "
+            "from matplotlib.backends.backend_agg import FigureCanvasAgg; from matplotlib.figure import Figure; "
+            "print(time.process_time() - t)")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    runs = [float(subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True,
+                                 env=env).stdout) for _ in range(repeat)]
+    print(f"{'import matplotlib (Figure, Agg)':34s} CPU median {statistics.median(runs):.3f} s  (min {min(runs):.3f})")
 
 
 def time_charts(table: list[dict], repeat: int, ref: str | None) -> None:
     from yoshifab.sweeps import charts as now
 
     varied = list(AXES)
-    pieces = {"metrics.png": lambda: now.metrics_png(table, varied),
-              "status-map.png": lambda: now.status_png(table, varied)}
-    runs = {"all charts (now)": lambda: now.charts(table, varied), **pieces}
+    blanks: list = []
+    runs = {"metrics.png": lambda: now.metrics_png(table, varied),
+            "  of which its blank figure": lambda: blanks.append(now.blank()),
+            "  metrics.png on a blank made ahead": lambda: now.metrics_png(table, varied, ready=blanks.pop()),
+            "status-map.png": lambda: now.status_png(table, varied)}
     if ref:
         old = charts_at(ref)
-        runs[f"all charts ({ref})"] = lambda: old(table, varied)
-    now.charts(table, varied)  # warm: matplotlib imported, fonts cached
-    if ref:
-        runs[f"all charts ({ref})"]()
-    seconds: dict[str, list[float]] = {k: [] for k in runs}
+        runs[f"metrics.png ({ref})"] = lambda: old.metrics_png(table, varied)
+        runs[f"status-map.png ({ref})"] = lambda: old.status_png(table, varied)
+    for fn in runs.values():  # warm: fonts cached
+        fn()
+    seconds: dict[str, list[tuple[float, float]]] = {k: [] for k in runs}
     for _ in range(repeat):  # interleaved: a slow moment of the machine hits every variant
         for name, fn in runs.items():
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             fn()
-            seconds[name].append(time.perf_counter() - t)
+            seconds[name].append((time.perf_counter() - t, time.process_time() - c))
     for name, s in seconds.items():
-        print(f"{name:28s} median {statistics.median(s):.3f} s  (min {min(s):.3f}, {repeat} runs)")
+        w, c = [x[0] for x in s], [x[1] for x in s]
+        print(f"{name:34s} CPU median {statistics.median(c):.3f} s  (min {min(c):.3f}); wall median "
+              f"{statistics.median(w):.3f} s, {repeat} runs")
 
 
 def time_whole(repeat: int) -> None:
@@ -92,6 +111,7 @@ def main() -> None:
     a = ap.parse_args()
     table = rows()
     print(f"{len(table)} rows")
+    time_import(a.repeat)
     time_charts(table, a.repeat, a.ref)
     if a.whole:
         time_whole(a.repeat)

@@ -198,7 +198,7 @@ def test_every_subpackage_is_in_the_wheel():
 def test_sweep_charts_are_drawn_after_the_rows_and_can_be_left_out(tmp_path, monkeypatch):
     """--no-charts writes the table only; with charts, a chart that fails to draw
     (a kill, a full disk) finds the rows already in place."""
-    from yoshifab.sweeps import run_sweep, tables
+    from yoshifab.sweeps import charts, run_sweep
 
     r = runner.invoke(app, ["sweep", "--vary", "beta=32:36:2", "--vary", "length=40,50", "--metrics-only",
                             "--jobs", "1", "--no-charts", "--out", str(tmp_path), "--name", "n"])
@@ -208,7 +208,7 @@ def test_sweep_charts_are_drawn_after_the_rows_and_can_be_left_out(tmp_path, mon
     def broken(*a, **k):
         raise OSError("disk full while drawing")
 
-    monkeypatch.setattr(tables, "drawings", broken)  # in the charts process too: it is forked from here
+    monkeypatch.setattr(charts, "drawings", broken)  # in the charts process too: it is forked from here
     with pytest.raises(OSError):
         run_sweep(["beta=32:36:2", "length=40,50"], None, "table2", {}, metrics_only=True, jobs=1,
                   out=tmp_path, name="k")

@@ -5,8 +5,14 @@ definition), ``record`` (one case, the row of record), ``metrics`` (its
 closed-form areas), ``arrays`` (the same row for many cases in numpy),
 ``executors`` (serial, processes or Dask: one dispatcher), the two runners
 ``percase`` (full builds, a JSON line per case) and ``batches`` (metrics-only
-cases in Parquet batches), and ``tables`` / ``charts`` (the outputs).
-:func:`run_sweep` chooses the runner; :func:`sweep` is the Python API.
+cases in Parquet batches), ``tables`` / ``charts`` (the outputs) and ``painter``
+(the charts' own process). :func:`run_sweep` chooses the runner; :func:`sweep` is
+the Python API.
+
+The stages are imported where they are used, not with the package: a sweep
+that draws its charts forks the charts' process first thing, and that process
+(numpy and matplotlib, ~0.45 s) is then under way while this one imports the
+rest (numpy, pyarrow, the kinematics, ~0.2 s) and computes the rows.
 """
 
 from __future__ import annotations
@@ -14,14 +20,12 @@ from __future__ import annotations
 import shutil
 import tempfile
 from dataclasses import dataclass
-from functools import partial
 from pathlib import Path
 from typing import Iterable
 
 from ..errors import ParamError
 from ..params import ALIASES
-from . import batches, charts, painter, percase, tables
-from .cases import Cases, base_profile, cases_from_file, check_kind, grid, parse_axis
+from . import painter
 
 __all__ = ["SweepResult", "run_sweep", "sweep"]
 
@@ -49,6 +53,23 @@ def run_sweep(vary: list[str], cases_file: Path | None, profile: str, overrides:
     Raises:
         ParamError: a bad axis, case file, override, executor or resume.
     """
+    artist = painter.start(_pictures, _prepare) if draw and metrics_only else None
+    try:
+        count, counts, written = _run(vary, cases_file, profile, overrides, zip_axes, metrics_only, write, jobs,
+                                      executor, scheduler, resume, out, name, draw, mechanics, artist)
+    finally:
+        if artist is not None:
+            artist.close()
+    return SweepResult(written, count, counts)
+
+
+def _run(vary, cases_file, profile, overrides, zip_axes, metrics_only, write, jobs, executor, scheduler, resume,
+         out, name, draw, mechanics, artist) -> tuple[int, dict, list[Path]]:
+    """:func:`run_sweep`'s work (``artist``: the charts' process, or None): the case count,
+    the counts by status and the files written."""
+    from . import batches, percase, tables
+    from .cases import Cases, base_profile, cases_from_file, check_kind, parse_axis
+
     if isinstance(jobs, str):  # as the command line gives it
         if not jobs.strip().isdigit() or not int(jobs):
             raise ParamError("jobs", f"{jobs!r} is not a positive integer", "give --jobs 2")
@@ -72,32 +93,39 @@ def run_sweep(vary: list[str], cases_file: Path | None, profile: str, overrides:
     folder = Path(out) / f"sweep-{name}"
     copied = resume and not tables.work_folder(folder).exists()
     work = tables.start(folder, resume)  # the rows go there; the folder changes only when all is done
-    # The charts' process imports matplotlib on the second core while the rows are computed.
-    artist = (painter.start(partial(tables.pictures, spread=painter.spread), charts.prepare)
-              if draw and metrics_only else None)
     try:
-        try:
-            if metrics_only:
-                done = batches.run(case_set, merged, work, jobs, executor, scheduler, mechanics=mechanics,
-                                   busy=0 if artist is None else 1)
-                count, counts = done["count"], done["counts"]
-            else:
-                rows = percase.run(case_set.dicts(0, case_set.count), merged, work, metrics_only, write, jobs,
-                                   executor, scheduler)
-                count, counts = len(rows), {}
-                for r in rows:
-                    counts[r["status"]] = counts.get(r["status"], 0) + 1
-        except ParamError:
-            if copied:
-                shutil.rmtree(work, ignore_errors=True)
-            raise
-        varied = list(axes) or list(case_set.keys)
-        written = (tables.finish_batches(work, folder, varied, draw, artist) if metrics_only
-                   else tables.finish(rows, folder, varied, work, draw))
-    finally:
-        if artist is not None:
-            artist.close()
-    return SweepResult(written, count, counts)
+        if metrics_only:
+            done = batches.run(case_set, merged, work, jobs, executor, scheduler, mechanics=mechanics,
+                               busy=0 if artist is None else 1)
+            count, counts = done["count"], done["counts"]
+        else:
+            rows = percase.run(case_set.dicts(0, case_set.count), merged, work, metrics_only, write, jobs,
+                               executor, scheduler)
+            count, counts = len(rows), {}
+            for r in rows:
+                counts[r["status"]] = counts.get(r["status"], 0) + 1
+    except ParamError:
+        if copied:
+            shutil.rmtree(work, ignore_errors=True)
+        raise
+    varied = list(axes) or list(case_set.keys)
+    written = (tables.finish_batches(work, folder, varied, draw, artist) if metrics_only
+               else tables.finish(rows, folder, varied, work, draw))
+    return count, counts, written
+
+
+def _prepare():
+    """The charts' process's first work (``charts.prepare``), imported there."""
+    from .charts import prepare
+
+    return prepare()
+
+
+def _pictures(*args, ready=None) -> dict[str, bytes]:
+    """The charts' process's drawing (``charts.pictures``, two cores), imported there."""
+    from .charts import pictures
+
+    return pictures(*args, spread=painter.spread, ready=ready)
 
 
 def sweep(axes: dict[str, Iterable], params: dict | None = None, profile: str = "table2", zip_axes: bool = False,
@@ -105,6 +133,9 @@ def sweep(axes: dict[str, Iterable], params: dict | None = None, profile: str = 
           mechanics: bool = False):
     """The Python API: a sweep to a pyarrow Table (nothing written unless ``folder``); ``mechanics``
     adds the linear stiffness columns of state 111 (metrics-only)."""
+    from . import batches, percase, tables
+    from .cases import Cases, base_profile, grid
+
     merged = base_profile(profile, params or {})
     resolved = {ALIASES.get(k, k): list(v) for k, v in axes.items()}
 

@@ -81,6 +81,20 @@ def charts(rows: list[dict], varied: list[str], note: str = "") -> dict[str, byt
     return {name: draw() for name, draw in drawings(rows, varied, note).items()}
 
 
+def pictures(rows: list[dict], varied: list[str], note: str = "", spread=None, ready: "Blank | None" = None
+             ) -> dict[str, bytes]:
+    """A sweep's charts as PNG bytes by name: :func:`drawings`, and the stiffness against the
+    mass where the rows have the mechanics' columns (``spread``: runs the drawing functions,
+    e.g. ``painter.spread`` on two cores; ``ready``: a :func:`blank` for the metrics figure)."""
+    jobs = drawings(rows, varied, note, ready)
+    if rows and any(k.startswith("k111_") for k in rows[0]):
+        from .stiffness import stiffness_chart  # lazy, as the columns are (the mechanics: scipy)
+
+        jobs["stiffness-vs-mass.png"] = lambda: stiffness_chart(rows)
+    drawn = spread(list(jobs.values())) if spread else [draw() for draw in jobs.values()]
+    return {name: data for name, data in zip(jobs, drawn) if data}
+
+
 def _fmt(v) -> str:
     return f"{v:g}" if isinstance(v, (int, float)) else str(v)
 

@@ -23,7 +23,7 @@ import numpy as np
 from ..export.write import install, write_atomic, write_files
 from ..params import DESIGN_KEYS
 from .batches import batch_files, read_batch, schema
-from .charts import drawings
+from .charts import pictures
 from .record import METRICS
 
 
@@ -90,18 +90,6 @@ def finish(rows: list[dict], folder: Path, varied: list[str], work: Path | None 
         install(work, folder)
         written = [folder / name for name in files]
     return written + (draw_charts(folder, rows, varied) if draw else [])
-
-
-def pictures(rows: list[dict], varied: list[str], note: str = "", spread=None, ready=None) -> dict[str, bytes]:
-    """A sweep's charts as PNG bytes by name (``spread``: runs the drawing functions, e.g.
-    ``painter.spread`` on two cores; ``ready``: ``charts.prepare``'s blank metrics figure)."""
-    jobs = drawings(rows, varied, note, ready)
-    if rows and any(k.startswith("k111_") for k in rows[0]):  # the mechanics' columns: stiffness against mass
-        from .stiffness import stiffness_chart  # lazy, as the columns are
-
-        jobs["stiffness-vs-mass.png"] = lambda: stiffness_chart(rows)
-    drawn = spread(list(jobs.values())) if spread else [draw() for draw in jobs.values()]
-    return {name: data for name, data in zip(jobs, drawn) if data}
 
 
 def draw_charts(folder: Path, rows: list[dict], varied: list[str], note: str = "") -> list[Path]:
