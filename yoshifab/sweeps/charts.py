@@ -55,10 +55,15 @@ def _figure(rows: int = 1, cols: int = 1, **kw):
     return fig, fig.subplots(rows, cols)
 
 
+#: zlib's level for the PNGs: 3 encodes the metrics figure in 0.019 s against level 6's (PIL's
+#: default) 0.032 s, for a file 10 % larger (90 kB against 82 kB).
+PNG_LEVEL = 3
+
+
 def _png(fig) -> bytes:
     """A figure's PNG bytes, no software stamp (same input, same bytes)."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", metadata={"Software": None})
+    fig.savefig(buf, format="png", metadata={"Software": None}, pil_kwargs={"compress_level": PNG_LEVEL})
     return buf.getvalue()
 
 
