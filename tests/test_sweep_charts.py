@@ -61,7 +61,7 @@ def test_a_painter_ends_unused_and_says_a_drawing_error():
 
     unused = painter.start(lambda *a, ready: a, lambda: "ready")
     unused.close()
-    assert multiprocessing.active_children() == []  # it ended, told to
+    assert multiprocessing.active_children() == []  # it ended, stopped at once
     used = painter.start(lambda x, ready: (x, ready), lambda: "ready")
     used.submit(7)
     assert used.result() == (7, "ready")

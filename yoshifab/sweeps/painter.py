@@ -61,15 +61,11 @@ class Painter:
         return answer
 
     def close(self) -> None:
-        """End the process: told to if it has nothing to do, stopped if its answer is not wanted."""
+        """End the process: stopped if it has nothing to do (a sweep refused or failed: no waiting
+        for its import to end) or its answer is not wanted; it writes nothing, so this is safe."""
         if self._conn.closed:
             return
-        if not self._sent:
-            try:
-                self._conn.send(None)
-            except OSError:
-                pass
-        elif not self._answered:
+        if not self._answered:
             self._proc.terminate()
         self._conn.close()
         self._proc.join()
