@@ -227,3 +227,36 @@ def test_meanwhile_runs_once_the_batches_are_handed_out():
     log.clear()
     assert list(as_finished(None, lambda t: log.append(t) or t, [1, 2], lambda: log.append("started"))) == [1, 2]
     assert log == ["started", 1, 2]
+
+
+def test_batches_evaluated_together_are_the_batches_evaluated_apart(tmp_path, monkeypatch):
+    """A task of consecutive batches (one call to the array math) writes each batch's own file,
+    with the rows a task per batch writes (random designs, refused ones among them); a pool of
+    two splits a sweep's batches into two tasks."""
+    cases = sb.Cases.listed(_random_cases(3, 90))
+    together = sb.run(cases, MERGED, tmp_path / "together", jobs=1, progress=False, batch=16)
+    assert sb.batches_per_task(16, 6, 1) == 6 and sb.batches_per_task(16, 6, 2) == 3
+    assert sb.batches_per_task(sb.BATCH, 6, 1) == 1 and sb.batches_per_task(5000, 8, 2) == 3  # within BATCH cases
+    monkeypatch.setattr(sb, "batches_per_task", lambda batch, todo, workers: 1)
+    apart = sb.run(cases, MERGED, tmp_path / "apart", jobs=1, progress=False, batch=16)
+    assert together == apart and together["batches"] == 6
+    assert [f.name for f in sb.batch_files(tmp_path / "together")] == [f.name for f in sb.batch_files(tmp_path / "apart")]
+    assert _differ(sb.rows(tmp_path / "together"), sb.rows(tmp_path / "apart")) == []
+    runs = sb.tasks(MERGED, cases, [(0, 16), (16, 32), (48, 64), (64, 80)], False, 3)
+    assert [(t[2], t[1].count, t[4]) for t in runs] == [(0, 32, [16, 32]), (48, 32, [16, 32])]  # gaps split tasks
+
+
+def test_the_progress_bar_is_for_a_terminal_and_a_long_sweep(monkeypatch):
+    import io
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    small = sb.Cases.grid({"beta_deg": [32, 33, 34], "length_mm": [40, 50]})
+    big = sb.Cases.grid({"beta_deg": [round(31.72 + 0.01 * i, 2) for i in range(1200)], "length_mm": [40, 50, 60]})
+    assert sb.estimated_s(small) < sb.PROGRESS_MIN_S <= sb.estimated_s(big)
+    monkeypatch.setattr("sys.stdout", Terminal())
+    assert not sb.shows_progress(small) and sb.shows_progress(big)
+    monkeypatch.setattr("sys.stdout", io.StringIO())  # a pipe or a file: never
+    assert not sb.shows_progress(big)
