@@ -7,7 +7,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from yoshifab.sweeps import charts, painter, run_sweep, tables
+from yoshifab.sweeps import charts, painter, run_sweep
 
 
 def _rows(folder):
@@ -22,7 +22,7 @@ def test_the_charts_process_draws_the_bytes_drawn_here(tmp_path, vary):
     folder = tmp_path / "sweep-s"
     varied = [v.split("=")[0].replace("beta", "beta_deg").replace("length", "length_mm").replace("d1", "d1_mm")
               for v in vary]
-    here = tables.pictures(_rows(folder), varied)
+    here = charts.pictures(_rows(folder), varied)
     assert sorted(p.name for p in done.written if p.suffix == ".png") == sorted(here)
     assert here and all((folder / name).read_bytes() == data for name, data in here.items())
     if len(vary) == 1:
@@ -73,3 +73,17 @@ def test_a_painter_ends_unused_and_says_a_drawing_error():
     broken.submit(1)
     with pytest.raises(OSError, match="disk full"):
         broken.result()
+
+
+def test_where_processes_are_not_forked_the_charts_are_drawn_here(tmp_path, monkeypatch):
+    """macOS and Windows: the same object, ``prepare`` on a thread, the drawing in ``result``."""
+    here = painter.Here(lambda x, ready: (x, ready), lambda: "ready")
+    here.submit(3)
+    assert here.result() == (3, "ready")
+    monkeypatch.setattr(painter.sys, "platform", "darwin")
+    assert isinstance(painter.start(lambda *a, ready: a, lambda: None), painter.Here)
+    assert painter.spread([lambda: os.getpid(), lambda: os.getpid()]) == [os.getpid()] * 2
+    done = run_sweep(["beta=32:36:2", "length=40,60"], None, "table2", {}, metrics_only=True, jobs=1, out=tmp_path,
+                     name="h")
+    here_png = {p.name: p.read_bytes() for p in done.written if p.suffix == ".png"}
+    assert here_png == charts.pictures(_rows(tmp_path / "sweep-h"), ["beta_deg", "length_mm"])
