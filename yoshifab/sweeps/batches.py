@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import time
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -59,6 +60,21 @@ BATCH_S, BETA_S, CASE_S = 1.0e-2, 1.0e-3, 2.0e-5
 #: the 2-core machine at load ~5: the pool 0.97-1.67x the serial wall time up to an estimated
 #: 0.24 s, 0.78x at the 798-case beta sweep's 0.36 s).
 POOL_MIN_S = 0.2
+#: A sweep of less work than this leaves a core to the sweep's other work (``run``'s ``busy``:
+#: the charts' process, which imports matplotlib, ~0.35 s of a core, while the rows are computed):
+#: on two cores the rows are then computed here, beside it, not by two workers that share
+#: the two cores with it.
+BUSY_S = 1.0
+
+
+#: A progress bar is drawn for a sweep estimated to take longer than this (CPU s; a shorter
+#: one would flash), and only on a terminal (``rich.progress``'s import alone is ~40 ms).
+PROGRESS_MIN_S = 1.0
+
+
+def shows_progress(cases: Cases) -> bool:
+    """A sweep's progress is drawn: stdout a terminal, the work above :data:`PROGRESS_MIN_S`."""
+    return sys.stdout.isatty() and estimated_s(cases) >= PROGRESS_MIN_S
 
 
 def estimated_s(cases: Cases) -> float:
@@ -166,7 +182,8 @@ def evaluate_rows(merged: dict, cases: Cases, keys: list[str], first: int):
     undecided, sure_refused = [], np.zeros(count, bool)
     todo = np.flatnonzero(~refused) if supported else np.zeros(0, np.int64)
     ns = cols["n"][todo] if "n" in cols else np.full(len(todo), base.n)
-    for n in np.unique(ns):  # the layout's arrays hold one n
+    for n in np.unique(ns, return_counts=True)[0]:  # the layout's arrays hold one n (counts: a plain
+        # np.unique imports numpy.ma, 20-60 ms of every worker's first batch)
         part = todo[ns == n]
         try:
             res = arrays.evaluate(base, {k: v[part] for k, v in cols.items()})
@@ -222,11 +239,11 @@ def _columns(sch, first, rows, keys, seconds, status, reasons, value):
     and time here; every other column from ``value(name, type)``."""
     import pyarrow as pa
 
-    own = {"case": lambda: pa.array(first + rows, pa.int64()),
+    own = {"case": lambda: arrow(first + rows, pa.int64()),
            "key": lambda: pa.array([keys[i] for i in rows.tolist()], pa.string()),
            "status": lambda: pa.array(status[rows].tolist(), pa.string()),
            "reasons": lambda: pa.array(reasons[rows].tolist(), pa.string()),
-           "seconds": lambda: pa.array(np.full(len(rows), round(seconds, 6)), pa.float64())}
+           "seconds": lambda: arrow(np.full(len(rows), round(seconds, 6)), pa.float64())}
     return pa.table({f.name: own[f.name]() if f.name in own else value(f.name, f.type) for f in sch}, schema=sch)
 
 
@@ -240,10 +257,27 @@ def _table(sch, first, rows, keys, status, reasons, metrics, seconds):
         v = metrics[name][rows]
         if kind == pa.float64():
             v = v.astype(float)
-            return pa.array(v, kind, mask=np.isnan(v))
-        return pa.array(v, kind)
+            return arrow(v, kind, np.isnan(v))
+        return arrow(v, kind)
 
     return _columns(sch, first, rows, keys, seconds, status, reasons, value)
+
+
+def arrow(values: np.ndarray, kind, null=None):
+    """``pa.array(values, kind, mask=null)`` from the array's memory (``pa.Array.from_buffers``):
+    pyarrow's numpy path asks whether the array is masked, and that first question imports
+    numpy.ma (~25 ms of a small sweep's every process). Float, integer and bool columns so; any
+    other kind (or an array of another dtype) through a list."""
+    import pyarrow as pa
+
+    nulls = 0 if null is None else int(np.count_nonzero(null))
+    valid = pa.py_buffer(np.packbits(~null, bitorder="little")) if nulls else None
+    dtype = {pa.float64(): np.float64, pa.int64(): np.int64, pa.bool_(): np.bool_}.get(kind)
+    if dtype is None or values.dtype != dtype:
+        listed = values.tolist()
+        return pa.array([None if n else v for v, n in zip(listed, null.tolist())] if nulls else listed, kind)
+    data = np.packbits(values, bitorder="little") if dtype is np.bool_ else np.ascontiguousarray(values)
+    return pa.Array.from_buffers(kind, len(values), [valid, pa.py_buffer(data)], null_count=nulls)
 
 
 def _refused_table(sch, first, rows, keys, reasons, cases, vals, idx, seconds, built, design):
@@ -277,16 +311,18 @@ def batch_file(folder: Path, start: int, stop: int) -> Path:
     return folder / "batches" / f"rows-{start:09d}-{stop:09d}.parquet"
 
 
-def run_batch(task: tuple) -> dict:
-    """A worker's task: one batch, evaluated. ``task`` is (merged, its cases, first case, with the
-    mechanics' stiffness columns or not): a few kB
-    to send, whatever the batch; the rows come back as Parquet bytes (~40 bytes a case), which
-    the sweep writes, so workers on a cluster need no shared folder."""
+def run_batch(task: tuple) -> list[dict]:
+    """A worker's task: one batch, or a run of consecutive ones, evaluated at once. ``task`` is
+    (merged, its cases, first case, with the mechanics' stiffness columns or not, where each batch
+    ends within the cases): a few kB to send, whatever the batch; each batch's rows come back as
+    Parquet bytes (~40 bytes a case), which the sweep writes, so workers on a cluster need no
+    shared folder. Evaluated together, consecutive batches share the per-call cost of the array
+    math (~12 ms a batch, a third of a 100-case batch's); their rows are the same, case by case."""
     import io
 
     import pyarrow.parquet as pq
 
-    merged, cases, first, mechanics = task
+    merged, cases, first, mechanics, ends = task
     t = time.perf_counter()
     keys = CaseKeys(merged, cases, True).of(cases, 0, cases.count)
     table, slow = evaluate_rows(merged, cases, keys, first)
@@ -294,10 +330,35 @@ def run_batch(task: tuple) -> dict:
         from .stiffness import with_stiffness  # lazy: the mechanics (scipy) only for --mechanics
 
         table = with_stiffness(table, merged)
-    buf = io.BytesIO()
-    pq.write_table(table, buf)
-    return {"first": first, "count": cases.count, "counts": _counts(table), "slow": slow,
-            "seconds": time.perf_counter() - t, "parquet": buf.getvalue()}
+    out, start = [], 0
+    for stop in ends:
+        part = table.slice(start, stop - start)
+        buf = io.BytesIO()
+        pq.write_table(part, buf)
+        out.append({"first": first + start, "count": stop - start, "counts": _counts(part), "slow": 0,
+                    "seconds": 0.0, "parquet": buf.getvalue()})
+        start = stop
+    out[0].update(slow=slow, seconds=time.perf_counter() - t)  # the task's, once
+    return out
+
+
+def tasks(merged: dict, cases: Cases, todo: list[tuple[int, int]], mechanics: bool, per_task: int) -> list[tuple]:
+    """The batches ``todo`` (start, stop) as :func:`run_batch` tasks of up to ``per_task``
+    consecutive batches each."""
+    runs: list[list[tuple[int, int]]] = []
+    for s, e in todo:
+        if runs and len(runs[-1]) < per_task and runs[-1][-1][1] == s:
+            runs[-1].append((s, e))
+        else:
+            runs.append([(s, e)])
+    return [(merged, cases.slice(run[0][0], run[-1][1]), run[0][0], mechanics, [e - run[0][0] for _, e in run])
+            for run in runs]
+
+
+def batches_per_task(batch: int, todo: int, workers: int) -> int:
+    """How many batches a task takes: the sweep's batches shared evenly over the workers while
+    a task stays within :data:`BATCH` cases (its arrays' memory); one, once a batch is that big."""
+    return max(1, min(BATCH // batch, math.ceil(todo / workers)))
 
 
 def _counts(table) -> dict:
@@ -325,10 +386,12 @@ def _finished(folder: Path, start: int, stop: int, keys: list[str]) -> dict | No
 
 def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, executor: str = "process",
         scheduler: str | None = None, progress: bool = True, stop_after: int | None = None,
-        timings: dict | None = None, batch: int | None = None, mechanics: bool = False, meanwhile=None) -> dict:
+        timings: dict | None = None, batch: int | None = None, mechanics: bool = False, meanwhile=None,
+        busy: int = 0) -> dict:
     """Run every batch of a metrics-only sweep not yet in ``folder/batches`` (``mechanics``: with the
     linear stiffness columns of ``stiffness.py``; ``meanwhile``: called once the batches are handed
-    out, for work of this process's own while they run, e.g. ``charts.prepare``).
+    out, for work of this process's own while they run; ``busy``: cores the sweep's other work
+    holds meanwhile, which a sweep below :data:`BUSY_S` leaves to it, e.g. the charts' process).
 
     Returns:
         ``{"count", "counts" (status -> cases), "slow" (cases run one by one), "batches"}``.
@@ -342,8 +405,9 @@ def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, execu
     if folder.exists():
         check_definition(folder, want)
     keyer = CaseKeys(merged, cases, True)
-    small = estimated_s(cases) < POOL_MIN_S
-    kind = "serial" if executor == "process" and (jobs == 1 or small) else executor
+    work_s = estimated_s(cases)
+    jobs = max(1, jobs - busy) if work_s < BUSY_S else jobs
+    kind = "serial" if executor == "process" and (jobs == 1 or work_s < POOL_MIN_S) else executor
     if kind in ("process", "serial"):
         warm_up()  # before the fork: each worker has it from here, and the table below needs it anyway
     pool, cluster = open_executor(kind, jobs, scheduler)
@@ -352,20 +416,25 @@ def run(cases: Cases, merged: dict, folder: Path, jobs: int | None = None, execu
     check_definition(folder, want)
     batch = batch or batch_size(cases.count)
     ranges = [(s, min(s + batch, cases.count)) for s in range(0, cases.count, batch)]
-    results, tasks = [], []
+    results, todo = [], []
     for s, e in ranges:
         done = batch_file(folder, s, e).exists() and _finished(folder, s, e, keyer.of(cases, s, e))
         if done:
             results.append(done)
         else:
-            tasks.append((merged, cases.slice(s, e), s, mechanics))
-    bar = progress_bar(cases.count, sum(r["count"] for r in results)) if progress else None
+            todo.append((s, e))
+    # A killed sweep (stop_after) stops batch by batch; a Dask cluster balances its own tasks.
+    per_task = 1 if stop_after is not None or kind == "dask" else batches_per_task(
+        batch, len(todo), jobs if kind == "process" else 1)
+    bar = (progress_bar(cases.count, sum(r["count"] for r in results))
+           if progress and shows_progress(cases) else None)
     try:
-        for res in as_finished(pool, run_batch, tasks, meanwhile):
-            write_atomic(batch_file(folder, res["first"], res["first"] + res["count"]), res.pop("parquet"))
-            results.append(res)
-            if bar:
-                bar[0].advance(bar[1], res["count"])
+        for out in as_finished(pool, run_batch, tasks(merged, cases, todo, mechanics, per_task), meanwhile):
+            for res in out:
+                write_atomic(batch_file(folder, res["first"], res["first"] + res["count"]), res.pop("parquet"))
+                results.append(res)
+                if bar:
+                    bar[0].advance(bar[1], res["count"])
             if stop_after is not None and len(results) >= stop_after:
                 break
     finally:

@@ -23,7 +23,7 @@ import numpy as np
 from ..export.write import install, write_atomic, write_files
 from ..params import DESIGN_KEYS
 from .batches import batch_files, read_batch, schema
-from .charts import charts
+from .charts import pictures
 from .record import METRICS
 
 
@@ -95,20 +95,26 @@ def finish(rows: list[dict], folder: Path, varied: list[str], work: Path | None 
 def draw_charts(folder: Path, rows: list[dict], varied: list[str], note: str = "") -> list[Path]:
     """The charts of a finished sweep, each written atomically into its folder.
 
-    They are drawn after the table is in place: a chart is a picture of the
+    They are written after the table is in place: a chart is a picture of the
     rows, and a kill while drawing (the slowest part of a small sweep) must
     not cost the rows.
     """
-    pictures = charts(rows, varied, note)
-    if rows and any(k.startswith("k111_") for k in rows[0]):  # the mechanics' columns: stiffness against mass
-        from .stiffness import stiffness_chart  # lazy, as the columns are
+    return write_pictures(folder, pictures(rows, varied, note))
 
-        chart = stiffness_chart(rows)
-        if chart:
-            pictures["stiffness-vs-mass.png"] = chart
-    for name, data in pictures.items():
+
+def write_pictures(folder: Path, drawn: dict[str, bytes]) -> list[Path]:
+    for name, data in drawn.items():
         write_atomic(folder / name, data)
-    return [folder / name for name in pictures]
+    return [folder / name for name in drawn]
+
+
+#: A sweep of at most this many batch files keeps them open while its table is written.
+KEEP_OPEN = 64
+
+
+def _read(f, names: list[str]):
+    """A batch file's (a path or an open ``ParquetFile``) columns ``names``, in that order."""
+    return (read_batch(f) if isinstance(f, Path) else f.read(columns=names)).select(names)
 
 
 #: Charts draw at most this many rows (evenly spaced by case): a picture of a
@@ -116,18 +122,21 @@ def draw_charts(folder: Path, rows: list[dict], varied: list[str], note: str = "
 CHART_ROWS = 20000
 
 
-def finish_batches(folder: Path, target: Path, varied: list[str], draw: bool = True) -> list[Path]:
+def finish_batches(folder: Path, target: Path, varied: list[str], draw: bool = True, artist=None) -> list[Path]:
     """Write the table (Parquet, CSV) from the batch files of the work folder
     ``folder``, streaming, put it at ``target`` in one step, then draw the
-    charts (``draw``) from an even sample of the rows."""
+    charts (``draw``) from an even sample of the rows: by ``artist`` (a
+    ``painter.start``'s, which has matplotlib imported by now) if given."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
 
-    files = batch_files(folder)
+    paths = batch_files(folder)
+    # A small sweep's files are opened once, for their footers and then their rows (~1 ms a file).
+    files = [pq.ParquetFile(f) for f in paths] if len(paths) <= KEEP_OPEN else paths
     total, filled = 0, dict.fromkeys(DESIGN_KEYS, 0)
     for f in files:  # which parameters any row has, from the files' footers (no column read)
-        meta = pq.ParquetFile(f).metadata
+        meta = pq.read_metadata(f) if isinstance(f, Path) else f.metadata
         total += meta.num_rows
         where = {meta.schema.column(j).name: j for j in range(meta.num_columns)}
         for g in range(meta.num_row_groups):
@@ -136,31 +145,46 @@ def finish_batches(folder: Path, target: Path, varied: list[str], draw: bool = T
                 stats = group.column(where[name]).statistics
                 nulls = stats.null_count if stats is not None and stats.has_null_count else 0
                 filled[name] += group.num_rows - nulls
-    extra = [] if not files else [f for f in pq.read_schema(files[0]) if f.name not in schema().names]
+    own = schema()
+    extra = [] if not files else [f for f in pq.read_schema(paths[0]) if f.name not in own.names]
     names = list(METRICS) + [k for k in DESIGN_KEYS if filled[k]] + [f.name for f in extra]  # extra: --mechanics
     step = max(1, math.ceil(total / CHART_ROWS))
+    early = draw and artist is not None and step == 1
+    # Every row a chart's (a small sweep): the rows go to the charts' process first, which draws
+    # while the table is written here; the pictures are written once the table is in place.
+    held = [_read(f, names) for f in files] if early else None
+    if early:
+        artist.submit([r for t in held for r in t.to_pylist()], varied, "")
     sample, seen = [], 0
     parquet_tmp, csv_tmp = folder / ".results.parquet.part", folder / ".results.csv.part"
-    writer = pq.ParquetWriter(parquet_tmp, pa.schema([schema().field(n) for n in names[:len(names) - len(extra)]]
-                                                     + extra))
+    writer = pq.ParquetWriter(parquet_tmp, pa.schema([own.field(n) for n in names[:len(names) - len(extra)]] + extra))
     try:
         with open(csv_tmp, "wb") as out:
             out.write((",".join(names) + "\n").encode())
-            for f in files:
-                t = read_batch(f).select(names)
+            for t in held if early else (_read(f, names) for f in files):
                 writer.write_table(t)
                 pacsv.write_csv(t, out, pacsv.WriteOptions(include_header=False))
                 first = (-seen) % step
-                if step == 1:
+                if early or not draw:
+                    pass
+                elif step == 1:
                     sample.extend(t.to_pylist())
                 elif first < t.num_rows:  # (take imports pyarrow.compute: only for a sample)
                     sample.extend(t.take(np.arange(first, t.num_rows, step)).to_pylist())
                 seen += t.num_rows
     finally:
         writer.close()
+        for f in files:
+            if not isinstance(f, Path):
+                f.close()
     os.replace(parquet_tmp, folder / "results.parquet")
     os.replace(csv_tmp, folder / "results.csv")
     install(folder, target)
-    note = f"every {step}th of {total} cases" if step > 1 else ""
-    return ([target / "results.csv", target / "results.parquet"]
-            + (draw_charts(target, sample, varied, note) if draw else []))
+    written = [target / "results.csv", target / "results.parquet"]
+    if not draw:
+        return written
+    if artist is None:
+        return written + draw_charts(target, sample, varied, f"every {step}th of {total} cases" if step > 1 else "")
+    if not early:
+        artist.submit(sample, varied, f"every {step}th of {total} cases")
+    return written + write_pictures(target, artist.result())
