@@ -16,7 +16,7 @@ import tempfile
 from pathlib import Path
 
 from yoshifab import build, default_params
-from yoshifab.bench.suite import whole_process
+from yoshifab.bench.processes import whole_process
 
 TARGETS = {  # from the build issue: whole command and geometry (layout + regions + solids), seconds
     3: {"whole": 0.6, "geometry": 0.06},

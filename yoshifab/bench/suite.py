@@ -23,9 +23,7 @@ import csv
 import io
 import json
 import math
-import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -34,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..export.png import figure_png, pyplot
+from .processes import in_turn, whole_process
 
 #: The project's targets (the build and sweep issues; the speed issue's 0.4 / 0.6 s and ratio 2).
 BUDGETS = {
@@ -59,48 +58,12 @@ SWEEP_798 = ["sweep", "--vary", "beta=31.72:45:0.05", "--vary", "length=40,50,60
 #: The printer's resolutions, marked on the tessellation chart (mm).
 RESOLUTION = {"nozzle 0.4": 0.4, "layer 0.1": 0.1, "XY step 0.0125": 0.0125}
 
-_CHILD = """
-import resource, subprocess, sys, time
-t = time.perf_counter()
-rc = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode
-print(time.perf_counter() - t, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, rc)
-"""
-
-
-#: Commands run as on a user's install: with Python's bytecode cache (a wheel
-#: install compiles it; this machine sets PYTHONDONTWRITEBYTECODE=1, which
-#: would have every command compile the package again: ~0.1 s).
-_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-
-
-def whole_process(args: list[str], repeat: int) -> tuple[float, float]:
-    """Median wall time (s) and peak RSS (MiB) of a command, each run in a fresh parent
-    (after one unmeasured run, which writes the bytecode cache)."""
-    subprocess.run(args, capture_output=True, env=_ENV)
-    runs = [_measured(args) for _ in range(repeat)]
-    return statistics.median(t for t, _ in runs), statistics.median(m for _, m in runs)
-
-
-def _measured(args: list[str]) -> tuple[float, float]:
-    """One run of a command in a fresh parent: wall time (s) and peak RSS (MiB)."""
-    out = subprocess.run([sys.executable, "-c", _CHILD, *args], capture_output=True, text=True, check=True, env=_ENV)
-    dt, kb, rc = out.stdout.split()
-    if rc != "0":
-        raise RuntimeError(f"{' '.join(args)} exited {rc}")
-    return float(dt), int(kb) / 1024
-
-
 def _sweeps_798(tmp: str, repeat: int) -> dict[str, float]:
     """Issue 28's 798-case beta x L sweep, with its charts and ``--no-charts``, taken in turn
     ``repeat`` times (after one unmeasured run of each): the median wall time of each."""
     commands = {extra: [sys.executable, "-m", "yoshifab.cli", *SWEEP_798, *extra.split(", ")[1:], "--out", tmp]
                 for extra in ("", ", --no-charts")}
-    for args in commands.values():
-        subprocess.run(args, capture_output=True, env=_ENV)  # writes the bytecode cache; not measured
-    runs: dict[str, list[float]] = {k: [] for k in commands}
-    for _ in range(repeat):
-        for k, args in commands.items():
-            runs[k].append(_measured(args)[0])
+    runs = in_turn(commands, repeat)
     return {k: statistics.median(v) for k, v in runs.items()}
 
 
@@ -218,12 +181,7 @@ def whole_builds(repeat: int, tmp: str) -> dict:
                 "36 modules": [*exe, "--segments", "1", "--modules", "36"],
                 "floor, 36 modules": [sys.executable, str(_floor_script()), str(slabs), str(Path(tmp) / "floor")],
                 "28 modules in 4 segments": [*exe, "--modules", "28"]}
-    for args in commands.values():
-        subprocess.run(args, capture_output=True, env=_ENV)  # writes the bytecode cache; not measured
-    runs: dict[str, list[float]] = {k: [] for k in commands}
-    for _ in range(repeat):
-        for k, args in commands.items():
-            runs[k].append(_measured(args)[0])
+    runs = in_turn(commands, repeat)
     whole = {k: statistics.median(v) for k, v in runs.items()}
     return {"repeat": repeat, "whole_s": whole, "runs_s": runs,
             "floor": {"modules": 36, "yoshifab_s": whole["36 modules"], "floor_s": whole["floor, 36 modules"],
@@ -407,11 +365,11 @@ def peer(pairs: int, tmp: str) -> dict:
     each): their medians and the median of the pairs' ratios (peer / yoshifab)."""
     ours = [sys.executable, "-m", "yoshifab.cli", "build", "--segments", "1", "--modules", "10", "--out", tmp]
     theirs = [sys.executable, "-m", "yoshifab.bench.peer_brep", "10", tmp]
-    for args in (ours, theirs):
-        subprocess.run(args, capture_output=True, env=_ENV)
-    runs = [(_measured(ours)[0], _measured(theirs)[0]) for _ in range(pairs)]
+    t = in_turn({"ours": ours, "theirs": theirs}, pairs)
+    runs = list(zip(t["ours"], t["theirs"]))
     return {"pairs": runs, "ours_s": statistics.median(a for a, _ in runs),
             "peer_s": statistics.median(b for _, b in runs), "ratio": statistics.median(b / a for a, b in runs)}
+
 
 def startup(repeat: int) -> float:
     return whole_process([sys.executable, "-c", "import yoshifab.cli"], repeat)[0]
