@@ -54,8 +54,8 @@ def main() -> None:
 
     Before numpy loads: one BLAS thread unless the user chose (the matrices are small; OpenBLAS's pool costs 50 ms
     to start and spins beside the 3MF's thread); young objects collected every 100 000 allocations, not 700 (a
-    build's imports: 60 collections, 10 ms, ~350 objects freed). A build ends without the interpreter's teardown
-    (30 ms; its files are written and closed), unless profiled or traced; other commands exit as usual."""
+    build's imports: 60 collections, 10 ms, ~350 objects freed). A build or a sweep ends without the interpreter's
+    teardown (30-60 ms; files written and closed, pools and charts' process joined), unless profiled or traced."""
     if not {"OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS"} & set(os.environ):
         os.environ["OPENBLAS_NUM_THREADS"] = "1"
     gc.set_threshold(100_000, 10, 10)
@@ -75,7 +75,7 @@ def main() -> None:
         sys.exit(1)
     rc = rc if isinstance(rc, int) else 0
     watched = sys.getprofile() or sys.gettrace() or "coverage" in sys.modules  # (they write their data at exit)
-    if command is not app and command.registered_commands[0].name == "build" and not watched:
+    if command is not app and command.registered_commands[0].name in ("build", "sweep") and not watched:
         with contextlib.suppress(OSError):  # a closed pipe: the usual exit says so
             sys.stdout.flush(), sys.stderr.flush()
             os._exit(rc)
