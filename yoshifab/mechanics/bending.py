@@ -244,7 +244,7 @@ def linear_response(r: Rig) -> dict:
 
 
 def bending(p: Params, center_state: str = "111", load_side: str = "valley", span_mm: float | None = None,
-            deflection_mm: float = 3.0, steps: int = 15, resolution: int = DEFAULT_RESOLUTION,
+            deflection_mm: float = 4.0, steps: int = 15, resolution: int = DEFAULT_RESOLUTION,
             annealed: bool = True, max_steps: int = 400, wall_contact: bool = False) -> dict:
     """The paper's 3-point bending: 5 modules (111, 111, S, 111, 111) simply supported, the ring
     fixture round the centre module pressed on a valley crease or on a vertex (module docstring).
@@ -255,7 +255,8 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
         load_side: "valley" or "vertex".
         span_mm: the supports' span (default the 111 sample's length); at least the sample's length.
         deflection_mm: the ring's travel to follow, mm (> 0), by arc length (through limits and
-            snap-backs) in at most ``max_steps`` arcs.
+            snap-backs) in at most ``max_steps`` arcs; the default reaches the 2 pop-out's snap on a
+            vertex (the paper's one nonlinear case; it comes at ~3.2 mm).
         steps, resolution, annealed: the first arc (``arc_length``), the mesh, the prestress.
         max_steps: the most arcs (a 2 pop-out's path takes ~300 to its limit: its arcs stay short).
         wall_contact: the crease walls' one-sided stops (``rig``).

@@ -15,6 +15,7 @@ table of every state. Each returns a plain dict
 from __future__ import annotations
 
 import json
+import textwrap
 import time
 from pathlib import Path
 
@@ -233,8 +234,10 @@ def _chart(doc: dict, measured: dict | None) -> bytes:
         ax.plot([fl["displacement_mm"]], [fl["load_N"]], "o", color="#c0392b", ms=6,
                 label=f"first limit {fl['load_N']:.1f} N at {fl['displacement_mm']:.2f} mm")
     if doc.get("stopped"):
-        ax.annotate("model stops: " + doc["stopped"].split(":")[0], xy=(c["displacement_mm"][-1], c["load_N"][-1]),
-                    xytext=(10, -25), textcoords="offset points", fontsize=7, arrowprops={"arrowstyle": "->"})
+        # inside the axes, wrapped: a long reason drawn beside them would squeeze the plot
+        ax.plot([c["displacement_mm"][-1]], [c["load_N"][-1]], "x", color="k", ms=6)
+        ax.text(0.98, 0.03, textwrap.fill("x: the model stops: " + doc["stopped"].split(":")[0], 48),
+                transform=ax.transAxes, ha="right", va="bottom", fontsize=7)
     inp = doc.get("inputs", {})
     ax.set_title(f"{doc.get('test', '')}: {','.join(inp.get('states', []))}  "
                  f"(facets: {inp.get('materials', {}).get('facets', {}).get('name', '')})", fontsize=9)
