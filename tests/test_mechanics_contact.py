@@ -170,3 +170,92 @@ def test_boom_compression_never_pulls_and_keeps_its_first_peak():
     for k in range(1, 8):
         j = int(np.argmin(np.abs(d - 0.1 * k)))
         assert F[j] == pytest.approx(old.load_N[k], rel=1e-7)
+
+
+def _wing_model(h=1.0, L=10.0, pull=None):
+    """A triangle's wing over its axis (two held nodes on x), free along y only; ``pull``: a bar from
+    the wing to a held node that far below the axis, at half its length's rest (it drags the wing
+    across the axis)."""
+    x0 = [[0.0, 0.0, 0.0], [L, 0.0, 0.0], [0.5 * L, h, 0.0]]
+    bars, k = [], []
+    if pull is not None:
+        x0.append([0.5 * L, -pull, 0.0])
+    m = Model(np.array(x0), bars, k, np.zeros((0, 4)), [], [], fixed=[d for d in range(3 * len(x0)) if d != 7])
+    if pull is not None:
+        # a pulling bar: rest length half of its length, so it shortens across the axis
+        m = Model(m.x0, [[2, 3]], [5.0], np.zeros((0, 4)), [], [], fixed=m.fixed)
+        object.__setattr__(m, "bar_rest_mm", np.array([0.5 * (h + pull)]))
+    return m
+
+
+def test_height_derivatives_against_central_differences():
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(3, 3))
+    tri = np.array([[0, 1, 2]])
+    h, g, H = contact.height_derivatives(x, tri)
+    assert h[0] == pytest.approx(contact.triangle_heights(x, tri)[0], rel=1e-14)
+    eps = 1e-6
+    for q in range(9):
+        d = np.zeros(9)
+        d[q] = eps
+        hp, gp, _ = contact.height_derivatives(x + d.reshape(3, 3), tri)
+        hm, gm, _ = contact.height_derivatives(x - d.reshape(3, 3), tri)
+        assert g[0, q] == pytest.approx((hp[0] - hm[0]) / (2 * eps), abs=1e-8)
+        np.testing.assert_allclose(H[0, q], (gp[0] - gm[0]) / (2 * eps), atol=1e-7)
+
+
+def test_a_triangle_pressed_below_its_floor_meets_the_penalty_closed_form():
+    """The wing pressed to 0.3 mm over its axis against a 0.4 mm floor: energy k/2 0.1^2, force -0.1 k
+    along the height (pushing it back), tangent k along it; above the floor nothing at all."""
+    m = _wing_model(h=1.0)
+    fl = contact.TriangleFloor(np.array([[2, 0, 1]]), np.array([0.4]), np.array([200.0]))
+    assert contact.floor_terms(fl, m, np.zeros(9))[2] is None
+    u = np.zeros(9)
+    u[7] = -0.7
+    e, f, K = contact.floor_terms(fl, m, u)
+    assert e == pytest.approx(0.5 * 200.0 * 0.1**2, rel=1e-12)
+    assert f[7] == pytest.approx(-0.1 * 200.0, rel=1e-12)
+    assert K.toarray()[7, 7] == pytest.approx(200.0, rel=1e-12)
+    assert contact.energy(m, u, floor=fl) == pytest.approx(e, rel=1e-12)
+
+
+def test_a_descent_that_would_invert_a_triangle_is_bounded():
+    """A bar drags the wing across its axis. Without a floor the descent goes through (the triangle
+    inverts); with a stiff floor it stops where the bar's pull meets the penalty (closed form); with
+    a floor too soft to hold the pull it still never takes the wing below the guard."""
+    from yoshifab.mechanics.elements import free_dofs
+    from yoshifab.mechanics.newton import Space
+
+    h, D = 1.0, 4.0
+    m = _wing_model(h=h, pull=D)
+    space = Space(m.n_dofs, free_dofs(m))
+    tri = np.array([[2, 0, 1]])
+    free = contact.minimize(m, space, np.zeros(m.n_dofs))
+    assert free.converged and free.u[7] == pytest.approx(-(h + D) / 2, abs=1e-6)   # through the axis
+    k = 200.0
+    stiff = contact.TriangleFloor(tri, np.array([0.4]), np.array([k]))
+    d = contact.minimize(m, space, np.zeros(m.n_dofs), floor=stiff)
+    y = h + d.u[7]
+    # equilibrium: bar 5 (y + D - (h + D) / 2) = k (0.4 - y)
+    y_closed = (k * 0.4 - 5.0 * (D - (h + D) / 2)) / (k + 5.0)
+    assert d.converged and y == pytest.approx(y_closed, abs=1e-8)
+    soft = contact.TriangleFloor(tri, np.array([0.4]), np.array([0.01]))
+    d = contact.minimize(m, space, np.zeros(m.n_dofs), floor=soft)
+    assert not d.converged and h + d.u[7] >= contact.GUARD_FRACTION * 0.4
+
+
+def test_the_strip_floor_leaves_the_boom_unpressed_to_its_first_peak():
+    """The floor sits below every strip triangle of the relaxed boom, so the stroke to past the first
+    peak is the one without it, to the last bit."""
+    from yoshifab.mechanics import loadtests
+    from yoshifab.mechanics.prestress import deploy
+    from yoshifab.params import default_params
+
+    p = default_params()
+    dep = deploy(p, ("111",) * 3)
+    fl = contact.strip_floor(dep.boom)
+    assert len(fl.triangles) and np.all(fl.heights_mm(dep.u, dep.boom.model) > fl.floor_mm)
+    assert np.all(fl.floor_mm <= p.t3_mm)
+    a = loadtests.compression(p, stroke_mm=1.0)
+    b = loadtests.compression(p, stroke_mm=1.0, triangle_floor=False)
+    assert a["curve"] == b["curve"] and a["first_limit"] == b["first_limit"]

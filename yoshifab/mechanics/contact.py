@@ -43,8 +43,8 @@ from .elements import Model, bar_lengths, dihedral, free_dofs, internal
 from .newton import Factor, Space, extent_mm, floor_N, newton_solve, softest_mode
 from .paths import GROWTH
 
-__all__ = ["Descent", "FoldedStack", "Stroke", "energy", "flattest_hinge", "folded_stack", "minimize", "plate_stroke",
-           "stack_terms"]
+__all__ = ["Descent", "FoldedStack", "Stroke", "TriangleFloor", "energy", "flattest_hinge", "floor_terms", "folded_stack",
+           "height_derivatives", "minimize", "plate_stroke", "stack_terms", "strip_floor", "triangle_heights"]
 
 #: The folded stack's penalty, N/mm of a module's mean height below its folded height: ~100x the
 #: deployed boom's axial stiffness (~40 N/mm), so a module folded under 100 N sinks ~0.01 mm into it.
@@ -122,7 +122,138 @@ def stack_terms(stack: FoldedStack, u: np.ndarray):
     return 0.5 * k * float(gp @ gp), np.asarray(f).reshape(-1), sp.csr_array(K)
 
 
-def energy(model: Model, u: np.ndarray, stack: FoldedStack | None = None) -> float:
+#: A guarded triangle may be pressed into its floor, but a descent or a step that takes it below this
+#: fraction of its floor height is refused (the height's direction, and the hinge's angle, would be
+#: lost near zero: an inverted element, which FE codes guard against the same way).
+GUARD_FRACTION = 0.1
+
+
+@dataclass(frozen=True)
+class TriangleFloor:
+    """A one-sided floor on the heights of the crease strips' triangles: the strip is TPU ``t3`` thick,
+    so a wing node cannot be pressed onto its hinge's axis (where the fold angle is undefined and the
+    hinge's force unbounded); below ``floor_mm`` the strip's own across stiffness pushes it back.
+
+    Attributes:
+        triangles: (T, 3) int nodes (wing, axis start, axis end): the wing's height above the axis line.
+        floor_mm: (T,) the height below which the penalty acts, mm (the strip's thickness t3).
+        k_N_per_mm: (T,) the penalty's stiffness, N/mm (the strip's ``E t3 / (1 - nu^2)`` over the
+            triangle's rest height, times the axis's rest length: the strip squeezed across its width).
+    """
+
+    triangles: np.ndarray
+    floor_mm: np.ndarray
+    k_N_per_mm: np.ndarray
+
+    def heights_mm(self, u: np.ndarray, model: Model) -> np.ndarray:
+        """(T,) each triangle's height (its wing's distance from the axis line) at ``u``, mm."""
+        x = model.x0 + np.asarray(u, float).reshape(-1, 3)
+        return triangle_heights(x, self.triangles)
+
+    def allows(self, u_from: np.ndarray, u_to: np.ndarray, model: Model) -> bool:
+        """True when the step from ``u_from`` to ``u_to`` may be taken: no triangle ends below
+        ``GUARD_FRACTION`` of its floor, and none has its height turned over (its wing gone across
+        its axis in one step, which the end state's height alone would not show)."""
+        v0 = height_vectors(model.x0 + np.asarray(u_from, float).reshape(-1, 3), self.triangles)
+        v1 = height_vectors(model.x0 + np.asarray(u_to, float).reshape(-1, 3), self.triangles)
+        h1 = np.linalg.norm(v1, axis=1)
+        return bool(np.all(h1 >= GUARD_FRACTION * self.floor_mm) and np.all(np.einsum("ij,ij->i", v0, v1) > 0.0))
+
+
+def height_vectors(x: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(T, 3) each triangle's height vector: from the foot on the line through its second and third
+    nodes to its first node, mm."""
+    w, j, k = triangles.T
+    a, b = x[w] - x[j], x[k] - x[j]
+    t = np.einsum("ij,ij->i", a, b) / np.einsum("ij,ij->i", b, b)
+    return a - t[:, None] * b
+
+
+def triangle_heights(x: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(T,) the distance of each triangle's first node from the line through its other two, mm."""
+    w, j, k = triangles.T
+    b = x[k] - x[j]
+    return np.linalg.norm(np.cross(x[w] - x[j], b), axis=1) / np.linalg.norm(b, axis=1)
+
+
+def height_derivatives(x: np.ndarray, triangles: np.ndarray):
+    """Heights with their gradient and Hessian in the 9 coordinates (wing, axis start, axis end).
+
+    ``h = |a - t b|`` with ``a = x_w - x_j``, ``b = x_k - x_j`` and ``t = a.b / |b|^2`` the foot of
+    the height on the axis. ``t`` minimizes ``|a - t b|``, so the gradient is that at ``t`` held (the
+    envelope theorem): ``e (1, -(1 - t), -t)`` with ``e`` the unit height vector; the Hessian is the
+    held-``t`` one, ``c c^T (I - e e^T) / h``, less the foot's motion, ``g g^T / (h |b|^2)`` with ``g``
+    the gradient of ``(a - t b).b`` at ``t`` held.
+
+    Returns:
+        ``(h (T,), grad (T, 9), hess (T, 9, 9))``.
+    """
+    w, j, k = np.asarray(triangles, dtype=np.int64).reshape(-1, 3).T
+    a, b = x[w] - x[j], x[k] - x[j]
+    bb = np.einsum("ij,ij->i", b, b)
+    t = np.einsum("ij,ij->i", a, b) / bb
+    v = a - t[:, None] * b
+    h = np.linalg.norm(v, axis=1)
+    e = v / h[:, None]
+    c = np.stack([np.ones_like(t), t - 1.0, -t], axis=1)                     # (T, 3) node weights
+    grad = (c[:, :, None] * e[:, None, :]).reshape(-1, 9)
+    proj = (np.eye(3) - e[:, :, None] * e[:, None, :]) / h[:, None, None]
+    held = (c[:, :, None, None, None] * c[:, None, None, :, None] * proj[:, None, :, None, :])
+    held = held.reshape(-1, 9, 9)
+    gk = a - 2.0 * t[:, None] * b
+    g = np.concatenate([b, -b - gk, gk], axis=1)                             # d((a - t b).b)/dx, t held
+    hess = held - g[:, :, None] * g[:, None, :] / (h * bb)[:, None, None]
+    return h, grad, hess
+
+
+def strip_floor(boom) -> TriangleFloor:
+    """The floor on every crease-strip hinge's two triangles of ``boom`` (a ``model.Boom``).
+
+    Each triangle's floor is the strip's thickness t3 (or half its rest height, if that is less, so
+    that no triangle starts pressed: the reference state stays unloaded by it); its stiffness is the
+    strip's across stiffness ``E t3 / (1 - nu^2)`` per mm of crease, over the triangle's rest height
+    (the strip's width it spans), times the axis's rest length.
+    """
+    m = boom.model
+    hinges = m.hinges[np.asarray(boom.groups["strip"][1], dtype=np.int64)]
+    tri = np.concatenate([hinges[:, [0, 1, 2]], hinges[:, [3, 1, 2]]])
+    # one entry per (wing, axis) pair: a triangle shared by two hinges on one axis counts once
+    key = np.column_stack([tri[:, 0], np.sort(tri[:, 1:], axis=1)])
+    _, first = np.unique(key, axis=0, return_index=True)
+    tri = tri[np.sort(first)]
+    rest = triangle_heights(m.x0, tri)
+    length = np.linalg.norm(m.x0[tri[:, 2]] - m.x0[tri[:, 1]], axis=1)
+    floor = np.minimum(boom.stack.strip_t_mm, 0.5 * rest)
+    k = boom.stack.strip_stretch_N_per_mm2() * length / rest
+    return TriangleFloor(tri, floor, k)
+
+
+def floor_terms(floor: TriangleFloor, model: Model, u: np.ndarray):
+    """The floor's penalty at ``u``: ``(energy N mm, force (3N,) N, tangent or None)``.
+
+    Energy ``k/2 min(0, h - floor)^2`` per triangle; the tangent is the penalty's exact Hessian,
+    ``k (grad h grad h^T + (h - floor) hess h)``, for the triangles pressed (None when none is, so an
+    un-pressed state is bit-identical to one without the floor).
+    """
+    x = model.x0 + np.asarray(u, float).reshape(-1, 3)
+    n = model.n_dofs
+    h = triangle_heights(x, floor.triangles)
+    pressed = np.flatnonzero(h < floor.floor_mm)
+    if not pressed.size:
+        return 0.0, np.zeros(n), None
+    tri = floor.triangles[pressed]
+    h, grad, hess = height_derivatives(x, tri)
+    k = floor.k_N_per_mm[pressed]
+    gap = h - floor.floor_mm[pressed]                                        # < 0
+    dofs = (3 * tri[:, :, None] + np.arange(3)).reshape(-1, 9)
+    f = np.bincount(dofs.ravel(), weights=((k * gap)[:, None] * grad).ravel(), minlength=n)
+    K = k[:, None, None] * (grad[:, :, None] * grad[:, None, :] + gap[:, None, None] * hess)
+    rows = np.repeat(dofs, 9, axis=1).ravel()
+    cols = np.tile(dofs, (1, 9)).ravel()
+    return 0.5 * float(k @ gap**2), f, sp.csr_array(sp.coo_array((K.ravel(), (rows, cols)), shape=(n, n)))
+
+
+def energy(model: Model, u: np.ndarray, stack: FoldedStack | None = None, floor: TriangleFloor | None = None) -> float:
     """The total potential at ``u`` (no external work: the plates' loads are reactions), N mm."""
     x = model.x0 + u.reshape(-1, 3)
     e = 0.5 * float(model.bar_k @ (bar_lengths(x, model.bars) - model.bar_rest_mm) ** 2)
@@ -131,14 +262,27 @@ def energy(model: Model, u: np.ndarray, stack: FoldedStack | None = None) -> flo
     if stack is not None:
         g = np.minimum(stack.gaps_mm(u), 0.0)
         e += 0.5 * stack.k_N_per_mm * float(g @ g)
+    if floor is not None:
+        g = np.minimum(floor.heights_mm(u, model) - floor.floor_mm, 0.0)
+        e += 0.5 * float(floor.k_N_per_mm @ g**2)
     return e
 
 
-def _total(model, u, stack):
+def _extras(model, u, stack, floor):
+    """The contact terms that are not elements (the stack's, the floor's): (energy, force, tangent or
+    None); nothing pressed adds exactly nothing."""
+    e, f, K = 0.0, np.zeros(model.n_dofs), None
+    for terms in ([] if stack is None else [stack_terms(stack, u)]) + ([] if floor is None else
+                                                                        [floor_terms(floor, model, u)]):
+        e2, f2, K2 = terms
+        if K2 is not None:
+            e, f, K = e + e2, f + f2, (K2 if K is None else sp.csr_array(K + K2))
+    return e, f, K
+
+
+def _total(model, u, stack, floor=None):
     e, f, K = internal(model, u)
-    if stack is None:
-        return e, f, K
-    e2, f2, K2 = stack_terms(stack, u)
+    e2, f2, K2 = _extras(model, u, stack, floor)
     return e + e2, f + f2, (K if K2 is None else sp.csr_array(K + K2))
 
 
@@ -154,7 +298,7 @@ class Descent:
 
 
 def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | None = None, tol: float = 1e-9,
-             max_iterations: int = 400, max_move_mm: float = 1.0) -> Descent:
+             max_iterations: int = 400, max_move_mm: float = 1.0, floor: TriangleFloor | None = None) -> Descent:
     """The nearest stable equilibrium downhill of ``u`` in ``space`` (the other DOFs as given).
 
     Newton on the total potential: where the tangent is not positive definite it is shifted by
@@ -163,13 +307,16 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
     energy landscape in short steps, not one long one into a far valley); at a stationary point that
     is not a minimum (a saddle: the tangent has a negative pivot) it steps along the softest mode,
     downhill, and goes on. Converged: the residual at the tolerance and the tangent positive definite.
+    With a ``floor``, its penalty is in the potential and the line search refuses a step that takes a
+    guarded triangle below ``GUARD_FRACTION`` of its floor or across its axis (``TriangleFloor.allows``):
+    halved instead, as a step that would invert an element is.
     """
     u = u.copy()
     extent = extent_mm(model)
-    e = energy(model, u, stack)
+    e = energy(model, u, stack, floor)
     mu_last = 1e-5
     for it in range(max_iterations + 1):
-        _, f, K = _total(model, u, stack)
+        _, f, K = _total(model, u, stack, floor)
         g = space.reduce(f)
         res = float(np.linalg.norm(g))
         fac = space.factorize(K)
@@ -187,7 +334,7 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
             if mode is None:
                 break
             du = 1e-3 * max_move_mm * mode / np.abs(mode).max()
-            if energy(model, u - space.expand(du), stack) < energy(model, u + space.expand(du), stack):
+            if energy(model, u - space.expand(du), stack, floor) < energy(model, u + space.expand(du), stack, floor):
                 du = -du
         else:
             diag = K.diagonal()
@@ -213,8 +360,8 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
         alpha = 1.0
         for _ in range(30):
             trial = u + space.expand(alpha * du)
-            e_try = energy(model, trial, stack)
-            if e_try <= e + 1e-4 * alpha * min(slope, 0.0) + 1e-13 * abs(e):
+            e_try = energy(model, trial, stack, floor)
+            if (floor is None or floor.allows(u, trial, model)) and e_try <= e + 1e-4 * alpha * min(slope, 0.0) + 1e-13 * abs(e):
                 break
             alpha *= 0.5
         else:
@@ -256,18 +403,18 @@ class Stroke:
     crushed_hinge: int | None = None
 
 
-def _jump(model, c, u, f, active, s_new, stack, tol):
+def _jump(model, c, u, f, active, s_new, stack, tol, floor=None):
     """Where the boom lands when the plate reaches ``s_new`` and the state ``u`` has no equilibrium
     nearby: ``minimize`` with the active set corrected until it holds; (u, f, active, factor,
     iterations), or the state the descent reached when it failed."""
     act = active | (c.z0 + u[c.dofs] > c.z_plate0 - s_new)
     its = 0
     for _ in range(2 * len(c.nodes) + 2):
-        desc = minimize(model, c.space(act), c.place(u, act, s_new), stack, tol)
+        desc = minimize(model, c.space(act), c.place(u, act, s_new), stack, tol, floor=floor)
         its += desc.iterations
         if not desc.converged:
             return desc.u
-        _, f_new, _ = _total(model, desc.u, stack)
+        _, f_new, _ = _total(model, desc.u, stack, floor)
         nxt = c.update(desc.u, f_new, act, s_new)
         if nxt is None:
             return desc.u, f_new, act, desc.factor, its
@@ -333,7 +480,8 @@ class _Contact:
 
 
 def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: FoldedStack | None = None,
-                 tol: float = 1e-9, max_iterations: int = 25, cutbacks: int = 4, progress=None) -> Stroke:
+                 tol: float = 1e-9, max_iterations: int = 25, cutbacks: int = 4, progress=None,
+                 floor: TriangleFloor | None = None) -> Stroke:
     """Follow the top plate through ``travel_mm`` (its travel at each step, mm, from ``u0``'s contact).
 
     Each step solves the equilibrium at the plate's new position from the last state (Newton, its
@@ -348,6 +496,8 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
         u0: the starting equilibrium (e.g. the relaxed, prestressed boom, free of load).
         travel_mm: the plate's travel at each recorded step, mm (increasing: pressing; may decrease).
         stack: the folded stack's contact, or None.
+        floor: the crease strips' triangle floor (``strip_floor``), or None: a step whose state takes a
+            triangle below its guard is refused (cut, or taken as a jump), as the descent's are.
         tol, max_iterations: Newton's tolerance and iterations per step.
         cutbacks: halvings of a failing step before it is taken as a jump.
         progress: optional callable(fraction).
@@ -357,15 +507,15 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
         raise ParamError("travel_mm", "must be a non-empty list of finite plate positions", "give e.g. [0.1, 0.2]")
     nodes = np.asarray(plate_nodes, dtype=np.int64)
     c = _Contact(model, nodes, model.x0[nodes, 2] + u0[3 * nodes + 2])
-    extra = None if stack is None else (lambda v: stack_terms(stack, v))
+    extra = None if stack is None and floor is None else (lambda v: _extras(model, v, stack, floor))
     active = np.ones(len(nodes), dtype=bool)
     u = c.place(u0, active, 0.0)
-    _, f, _ = _total(model, u, stack)
+    _, f, _ = _total(model, u, stack, floor)
     out_d, out_F, out_n, out_g, out_u, jumps = [0.0], [c.load(f, active)], [int(active.sum())], [], [u.copy()], []
     gaps = (lambda v: stack.gaps_mm(v)) if stack is not None else (lambda v: np.zeros(0))
     out_g.append(gaps(u))
     s, iterations = 0.0, 0
-    _, _, K0 = _total(model, u, stack)
+    _, _, K0 = _total(model, u, stack, floor)
     # (factor, tangent, active set) of the last state reached, for the predictor
     last = (c.space(active).factorize(K0), K0, active)
     step_ref = None        # (|du|, dh) of the last continuous step, for the continuity check
@@ -391,7 +541,7 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
             r = newton_solve(model, space, u_pred, np.zeros(space.size), tol, max_iterations, factor=factor,
                              extra=extra)
             iterations += r.iterations
-            if not r.converged or r.end_unstable:
+            if not r.converged or r.end_unstable or (floor is not None and not floor.allows(u, r.u, model)):
                 return None
             if first:
                 moved = float(np.linalg.norm(u_pred - u))
@@ -432,7 +582,7 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
                 h *= 0.5
                 continue
             # The equilibrium followed has ended (or turned unstable): the boom jumps.
-            landed = _jump(model, c, u, f, active, s + h, stack, tol)
+            landed = _jump(model, c, u, f, active, s + h, stack, tol, floor)
             if not isinstance(landed, tuple):
                 stopped = (f"the jump at plate travel {s + h:.4g} mm (load {c.load(f, active):.4g} N) found "
                            "no stable equilibrium (the descent did not converge)")
@@ -446,7 +596,7 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
             u, f, active, fac, its = landed
             iterations += its
             s += h
-            _, _, K = _total(model, u, stack)
+            _, _, K = _total(model, u, stack, floor)
             last, step_ref = (fac, K, active), None
             jumps.append({"displacement_mm": float(s), "load_N": float(before), "to_load_N": c.load(f, active),
                           "step": len(out_d)})

@@ -25,7 +25,7 @@ from ..export.png import figure_png, pyplot
 from ..params import Params
 from . import curves
 from .bending import bending
-from .contact import folded_stack, plate_stroke
+from .contact import folded_stack, plate_stroke, strip_floor
 from .documents import FITTED
 from .documents import check_states as _check_states
 from .documents import describe as _describe
@@ -65,7 +65,8 @@ def stroke_travel(stroke_mm: float, steps: int | None = None) -> np.ndarray:
 
 def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | None = None,
                 resolution: int = DEFAULT_RESOLUTION, annealed: bool = True, progress=None,
-                strip_links: int = 1, strip_rest: str = "folded", wall_contact: bool = False) -> dict:
+                strip_links: int = 1, strip_rest: str = "folded", wall_contact: bool = False,
+                triangle_floor: bool = True) -> dict:
     """Compression between flat plates along the boom's axis, the top plate moved ``stroke_mm`` down.
 
     The plate is a one-sided contact on the top ring and each module stops at its folded height
@@ -84,6 +85,8 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
         strip_links: links across each crease strip (1, the calibrated default, or 2; ``model.build``).
         strip_rest: how the annealed crease rests are taken (``prestress.STRIP_RESTS``).
         wall_contact: the crease walls' one-sided stops (``model.build``; off by default).
+        triangle_floor: the crease strips' triangles cannot be pressed below the strip's thickness
+            (``contact.strip_floor``; on by default; it acts only on a triangle pressed that thin).
 
     Returns:
         The document (see the module docstring), and: ``snap_throughs`` the curve's load drops (by the
@@ -103,7 +106,8 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
     boom = dep.boom
     folded_mm = build(p, ("000",) * len(states), resolution, strip_links=strip_links).height_mm / len(states)
     stack = folded_stack(boom, folded_mm)
-    path = plate_stroke(boom.model, boom.top, dep.u, travel, stack=stack, progress=progress)
+    floor = strip_floor(boom) if triangle_floor else None
+    path = plate_stroke(boom.model, boom.top, dep.u, travel, stack=stack, progress=progress, floor=floor)
     d, F = np.asarray(path.displacement_mm, float), np.asarray(path.load_N, float)
     # The first limit on the path before its first jump, located between steps as every path's is
     # (``events.path_events``); a path that jumps from a rising load (a bifurcation) peaks there.
