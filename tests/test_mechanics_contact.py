@@ -14,7 +14,7 @@ import pytest
 from scipy.optimize import brentq
 
 from yoshifab.errors import ParamError
-from yoshifab.mechanics import contact
+from yoshifab.mechanics import contact, floor
 from yoshifab.mechanics.elements import Model, internal
 
 
@@ -192,14 +192,14 @@ def test_height_derivatives_against_central_differences():
     rng = np.random.default_rng(3)
     x = rng.normal(size=(3, 3))
     tri = np.array([[0, 1, 2]])
-    h, g, H = contact.height_derivatives(x, tri)
-    assert h[0] == pytest.approx(contact.triangle_heights(x, tri)[0], rel=1e-14)
+    h, g, H = floor.height_derivatives(x, tri)
+    assert h[0] == pytest.approx(floor.triangle_heights(x, tri)[0], rel=1e-14)
     eps = 1e-6
     for q in range(9):
         d = np.zeros(9)
         d[q] = eps
-        hp, gp, _ = contact.height_derivatives(x + d.reshape(3, 3), tri)
-        hm, gm, _ = contact.height_derivatives(x - d.reshape(3, 3), tri)
+        hp, gp, _ = floor.height_derivatives(x + d.reshape(3, 3), tri)
+        hm, gm, _ = floor.height_derivatives(x - d.reshape(3, 3), tri)
         assert g[0, q] == pytest.approx((hp[0] - hm[0]) / (2 * eps), abs=1e-8)
         np.testing.assert_allclose(H[0, q], (gp[0] - gm[0]) / (2 * eps), atol=1e-7)
 
@@ -208,11 +208,11 @@ def test_a_triangle_pressed_below_its_floor_meets_the_penalty_closed_form():
     """The wing pressed to 0.3 mm over its axis against a 0.4 mm floor: energy k/2 0.1^2, force -0.1 k
     along the height (pushing it back), tangent k along it; above the floor nothing at all."""
     m = _wing_model(h=1.0)
-    fl = contact.TriangleFloor(np.array([[2, 0, 1]]), np.array([0.4]), np.array([200.0]))
-    assert contact.floor_terms(fl, m, np.zeros(9))[2] is None
+    fl = floor.TriangleFloor(np.array([[2, 0, 1]]), np.array([0.4]), np.array([200.0]))
+    assert floor.floor_terms(fl, m, np.zeros(9))[2] is None
     u = np.zeros(9)
     u[7] = -0.7
-    e, f, K = contact.floor_terms(fl, m, u)
+    e, f, K = floor.floor_terms(fl, m, u)
     assert e == pytest.approx(0.5 * 200.0 * 0.1**2, rel=1e-12)
     assert f[7] == pytest.approx(-0.1 * 200.0, rel=1e-12)
     assert K.toarray()[7, 7] == pytest.approx(200.0, rel=1e-12)
@@ -233,15 +233,15 @@ def test_a_descent_that_would_invert_a_triangle_is_bounded():
     free = contact.minimize(m, space, np.zeros(m.n_dofs))
     assert free.converged and free.u[7] == pytest.approx(-(h + D) / 2, abs=1e-6)   # through the axis
     k = 200.0
-    stiff = contact.TriangleFloor(tri, np.array([0.4]), np.array([k]))
+    stiff = floor.TriangleFloor(tri, np.array([0.4]), np.array([k]))
     d = contact.minimize(m, space, np.zeros(m.n_dofs), floor=stiff)
     y = h + d.u[7]
     # equilibrium: bar 5 (y + D - (h + D) / 2) = k (0.4 - y)
     y_closed = (k * 0.4 - 5.0 * (D - (h + D) / 2)) / (k + 5.0)
     assert d.converged and y == pytest.approx(y_closed, abs=1e-8)
-    soft = contact.TriangleFloor(tri, np.array([0.4]), np.array([0.01]))
+    soft = floor.TriangleFloor(tri, np.array([0.4]), np.array([0.01]))
     d = contact.minimize(m, space, np.zeros(m.n_dofs), floor=soft)
-    assert not d.converged and h + d.u[7] >= contact.GUARD_FRACTION * 0.4
+    assert not d.converged and h + d.u[7] >= floor.GUARD_FRACTION * 0.4
 
 
 def test_the_strip_floor_leaves_the_boom_unpressed_to_its_first_peak():
@@ -253,7 +253,7 @@ def test_the_strip_floor_leaves_the_boom_unpressed_to_its_first_peak():
 
     p = default_params()
     dep = deploy(p, ("111",) * 3)
-    fl = contact.strip_floor(dep.boom)
+    fl = floor.strip_floor(dep.boom)
     assert len(fl.triangles) and np.all(fl.heights_mm(dep.u, dep.boom.model) > fl.floor_mm)
     assert np.all(fl.floor_mm <= p.t3_mm)
     a = loadtests.compression(p, stroke_mm=1.0)

@@ -25,7 +25,8 @@ from ..export.png import figure_png, pyplot
 from ..params import Params
 from . import curves
 from .bending import bending
-from .contact import folded_stack, plate_stroke, strip_floor
+from .contact import folded_stack, plate_stroke
+from .floor import strip_floor
 from .documents import FITTED
 from .documents import check_states as _check_states
 from .documents import describe as _describe
