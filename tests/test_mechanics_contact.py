@@ -259,3 +259,43 @@ def test_the_strip_floor_leaves_the_boom_unpressed_to_its_first_peak():
     a = loadtests.compression(p, stroke_mm=1.0)
     b = loadtests.compression(p, stroke_mm=1.0, triangle_floor=False)
     assert a["curve"] == b["curve"] and a["first_limit"] == b["first_limit"]
+
+
+def test_a_strip_hinge_folded_past_its_limit_meets_the_penalty_closed_form():
+    """A hinge folded to within 0.05 rad of 2 pi against a limit at 2 pi - 0.2: energy k/2 0.15^2,
+    its force and tangent the exact derivatives of the floor's energy (central differences)."""
+    L, r = 10.0, 1.0
+    phi = 2 * np.pi - 0.05                  # the dihedral angle asked for
+    # axis j-k on x; wing i on +y; wing l turned about x so that the dihedral angle is phi
+    x0 = np.array([[5.0, r, 0.0], [0.0, 0.0, 0.0], [L, 0.0, 0.0], [5.0, r * np.cos(phi), r * np.sin(phi)]])
+    m = Model(x0 + 1e-3 * np.arange(12).reshape(4, 3) ** 0.5, [], [], np.zeros((0, 4)), [], [], fixed=[])
+    hinge = np.array([[0, 1, 2, 3]])
+    from yoshifab.mechanics.elements import dihedral
+
+    theta = dihedral(m.x0, hinge)[0]
+    theta_mirror = dihedral(x0, hinge)[0]
+    assert min(theta_mirror, 2 * np.pi - theta_mirror) == pytest.approx(0.05, abs=1e-9)
+    k = 700.0
+    lim = dict(hinges=hinge, fold_lo=[0.2], fold_hi=[2 * np.pi - 0.2], fold_k=[k])
+    fl = floor.TriangleFloor(np.zeros((0, 3), int), np.zeros(0), np.zeros(0), **lim)
+    over = min(theta, 2 * np.pi - theta) - 0.2
+    assert over < 0                          # the perturbed hinge is past a limit
+    e, f, K = floor.floor_terms(fl, m, np.zeros(12))
+    assert e == pytest.approx(0.5 * k * over**2, rel=1e-12) and e == pytest.approx(fl.energy(np.zeros(12), m))
+    eps = 1e-6
+    for q in range(12):
+        d = np.zeros(12)
+        d[q] = eps
+        assert f[q] == pytest.approx((fl.energy(d, m) - fl.energy(-d, m)) / (2 * eps), abs=1e-5)
+        fp, fm = floor.floor_terms(fl, m, d)[1], floor.floor_terms(fl, m, -d)[1]
+        np.testing.assert_allclose(K.toarray()[q], (fp - fm) / (2 * eps), atol=1e-3)
+    # a step that folds it on through 2 pi (its angle wraps: the wing gone through its neighbour) is
+    # refused; one that unfolds it as far is taken
+    def wing_at(angle):
+        u = np.zeros(12)
+        u[9:] = np.array([5.0, r * np.cos(angle), r * np.sin(angle)]) - m.x0[3]
+        return u
+
+    assert dihedral(m.x0 + wing_at(phi + 0.1).reshape(4, 3), hinge)[0] < 1.0
+    assert not fl.allows(np.zeros(12), wing_at(phi + 0.1), m)
+    assert fl.allows(np.zeros(12), wing_at(phi - 0.1), m)

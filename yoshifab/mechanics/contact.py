@@ -133,8 +133,7 @@ def energy(model: Model, u: np.ndarray, stack: FoldedStack | None = None, floor:
         g = np.minimum(stack.gaps_mm(u), 0.0)
         e += 0.5 * stack.k_N_per_mm * float(g @ g)
     if floor is not None:
-        g = np.minimum(floor.heights_mm(u, model) - floor.floor_mm, 0.0)
-        e += 0.5 * float(floor.k_N_per_mm @ g**2)
+        e += floor.energy(u, model)
     return e
 
 

@@ -8,8 +8,11 @@ distance from the axis line) has a one-sided floor at ``t3``, below which the st
 stiffness ``E t3 / (1 - nu^2)`` over the width the triangle spans pushes it back (``strip_floor``,
 ``floor_terms``). A penalty is finite at the axis, so the solvers also refuse a step that takes a
 triangle under a tenth of its floor or turns its height over (``TriangleFloor.allows``), as FE codes
-bound a step that would invert an element. Above its floor a triangle adds exactly nothing: an
-un-pressed state is bit-identical to one without the floor.
+bound a step that would invert an element. The same holds for a fold: a hinge folded flat onto its
+neighbour (its angle at 0 or 2 pi, where it wraps and the energy jumps) is a collision of the two
+layers, so every hinge gets fold limits a TPU layer short of flat, with that layer's stiffness
+beyond, and a step across the wrap is refused. Above its floor and inside its limits nothing adds
+anything: an un-pressed state is bit-identical to one without the floor.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .elements import Model
+from .elements import Model, dihedral, dihedral_derivatives
 
 __all__ = ["GUARD_FRACTION", "TriangleFloor", "floor_terms", "height_derivatives", "height_vectors", "strip_floor",
            "triangle_heights"]
@@ -41,11 +44,39 @@ class TriangleFloor:
         floor_mm: (T,) the height below which the penalty acts, mm (the strip's thickness t3).
         k_N_per_mm: (T,) the penalty's stiffness, N/mm (the strip's ``E t3 / (1 - nu^2)`` over the
             triangle's rest height, times the axis's rest length: the strip squeezed across its width).
+        hinges: (H, 4) int the hinges (i, j, k, l) whose fold is limited (none by default).
+        fold_lo, fold_hi: (H,) each one's limits, rad: its dihedral angle stays in (lo, hi) of (0, 2 pi),
+            a wing not folded through flat onto its neighbour.
+        fold_k: (H,) the limits' rotational stiffness beyond them, N*mm/rad.
     """
 
     triangles: np.ndarray
     floor_mm: np.ndarray
     k_N_per_mm: np.ndarray
+    hinges: np.ndarray = None
+    fold_lo: np.ndarray = None
+    fold_hi: np.ndarray = None
+    fold_k: np.ndarray = None
+
+    def __post_init__(self):
+        put = object.__setattr__
+        put(self, "hinges", np.asarray([] if self.hinges is None else self.hinges, dtype=np.int64).reshape(-1, 4))
+        for name in ("fold_lo", "fold_hi", "fold_k"):
+            put(self, name, np.asarray([] if getattr(self, name) is None else getattr(self, name), float).reshape(-1))
+
+    def fold_overs(self, u: np.ndarray, model: Model) -> np.ndarray:
+        """(H,) how far each guarded hinge's angle is past its fold limit, rad (0 inside the limits)."""
+        theta = dihedral(model.x0 + np.asarray(u, float).reshape(-1, 3), self.hinges)
+        return np.maximum(theta - self.fold_hi, 0.0) + np.maximum(self.fold_lo - theta, 0.0)
+
+    def energy(self, u: np.ndarray, model: Model) -> float:
+        """The floor's and the fold limits' penalty energy at ``u``, N mm."""
+        g = np.minimum(self.heights_mm(u, model) - self.floor_mm, 0.0)
+        e = 0.5 * float(self.k_N_per_mm @ g**2)
+        if len(self.hinges):
+            o = self.fold_overs(u, model)
+            e += 0.5 * float(self.fold_k @ o**2)
+        return e
 
     def heights_mm(self, u: np.ndarray, model: Model) -> np.ndarray:
         """(T,) each triangle's height (its wing's distance from the axis line) at ``u``, mm."""
@@ -59,7 +90,14 @@ class TriangleFloor:
         v0 = height_vectors(model.x0 + np.asarray(u_from, float).reshape(-1, 3), self.triangles)
         v1 = height_vectors(model.x0 + np.asarray(u_to, float).reshape(-1, 3), self.triangles)
         h1 = np.linalg.norm(v1, axis=1)
-        return bool(np.all(h1 >= GUARD_FRACTION * self.floor_mm) and np.all(np.einsum("ij,ij->i", v0, v1) > 0.0))
+        if not (np.all(h1 >= GUARD_FRACTION * self.floor_mm) and np.all(np.einsum("ij,ij->i", v0, v1) > 0.0)):
+            return False
+        if not len(self.hinges):
+            return True
+        # a fold through 0 / 2 pi in one step: the angle wraps, the panel gone through its neighbour
+        t0 = dihedral(model.x0 + np.asarray(u_from, float).reshape(-1, 3), self.hinges)
+        t1 = dihedral(model.x0 + np.asarray(u_to, float).reshape(-1, 3), self.hinges)
+        return bool(np.all(np.abs(t1 - t0) < np.pi))
 
 
 def height_vectors(x: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -109,7 +147,8 @@ def height_derivatives(x: np.ndarray, triangles: np.ndarray):
 
 
 def strip_floor(boom) -> TriangleFloor:
-    """The floor on every crease-strip hinge's two triangles of ``boom`` (a ``model.Boom``).
+    """The floor on every crease-strip hinge's two triangles of ``boom`` (a ``model.Boom``), and the
+    fold limits of every hinge (none folds through flat onto its neighbour).
 
     Each triangle's floor is the strip's thickness t3 (or half its rest height, if that is less, so
     that no triangle starts pressed: the reference state stays unloaded by it); its stiffness is the
@@ -127,7 +166,22 @@ def strip_floor(boom) -> TriangleFloor:
     length = np.linalg.norm(m.x0[tri[:, 2]] - m.x0[tri[:, 1]], axis=1)
     floor = np.minimum(boom.stack.strip_t_mm, 0.5 * rest)
     k = boom.stack.strip_stretch_N_per_mm2() * length / rest
-    return TriangleFloor(tri, floor, k)
+    # Fold limits, on every hinge (a panel's too: a facet pair folded onto itself is the same
+    # collision): a hinge folded flat (0 or 2 pi) lays its wing on its neighbour, their TPU layers
+    # meeting at an angle t3 / h (h its shorter wing's height); beyond, the layer pressed by the wing
+    # turning, E (r dphi) / t3 over its height: a moment E h^3 l / (3 t3) dphi.
+    x = m.x0
+    hinges = m.hinges
+    i, j, kk, l = hinges.T
+    h = np.minimum(triangle_heights(x, hinges[:, [0, 1, 2]]), triangle_heights(x, hinges[:, [3, 1, 2]]))
+    t3 = boom.stack.strip_t_mm
+    margin = np.minimum(t3 / h, 0.5)
+    rest = m.hinge_rest
+    hi = np.maximum(2.0 * np.pi - margin, 0.5 * (rest + 2.0 * np.pi))
+    lo = np.minimum(margin, 0.5 * rest)
+    axis = np.linalg.norm(x[kk] - x[j], axis=1)
+    fold_k = boom.stack.strip_E_MPa * h**3 * axis / (3.0 * t3)
+    return TriangleFloor(tri, floor, k, hinges, lo, hi, fold_k)
 
 
 def floor_terms(floor: TriangleFloor, model: Model, u: np.ndarray):
@@ -139,18 +193,39 @@ def floor_terms(floor: TriangleFloor, model: Model, u: np.ndarray):
     """
     x = model.x0 + np.asarray(u, float).reshape(-1, 3)
     n = model.n_dofs
+    e, f, K = 0.0, np.zeros(n), None
+    if len(floor.hinges):
+        over = np.flatnonzero(floor.fold_overs(u, model) > 0.0)
+        if over.size:
+            e, f, K = _fold_terms(floor, x, over, n)
     h = triangle_heights(x, floor.triangles)
     pressed = np.flatnonzero(h < floor.floor_mm)
     if not pressed.size:
-        return 0.0, np.zeros(n), None
+        return e, f, K
     tri = floor.triangles[pressed]
     h, grad, hess = height_derivatives(x, tri)
     k = floor.k_N_per_mm[pressed]
     gap = h - floor.floor_mm[pressed]                                        # < 0
     dofs = (3 * tri[:, :, None] + np.arange(3)).reshape(-1, 9)
-    f = np.bincount(dofs.ravel(), weights=((k * gap)[:, None] * grad).ravel(), minlength=n)
-    K = k[:, None, None] * (grad[:, :, None] * grad[:, None, :] + gap[:, None, None] * hess)
+    f_tri = np.bincount(dofs.ravel(), weights=((k * gap)[:, None] * grad).ravel(), minlength=n)
+    K_el = k[:, None, None] * (grad[:, :, None] * grad[:, None, :] + gap[:, None, None] * hess)
     rows = np.repeat(dofs, 9, axis=1).ravel()
     cols = np.tile(dofs, (1, 9)).ravel()
-    return 0.5 * float(k @ gap**2), f, sp.csr_array(sp.coo_array((K.ravel(), (rows, cols)), shape=(n, n)))
+    K_tri = sp.csr_array(sp.coo_array((K_el.ravel(), (rows, cols)), shape=(n, n)))
+    return e + 0.5 * float(k @ gap**2), f + f_tri, (K_tri if K is None else sp.csr_array(K + K_tri))
+
+
+def _fold_terms(floor: TriangleFloor, x: np.ndarray, over: np.ndarray, n: int):
+    """The fold limits' energy, force and tangent for the hinges ``over`` their limits."""
+    hin = floor.hinges[over]
+    theta, grad, hess = dihedral_derivatives(x, hin)
+    hi, lo, k = floor.fold_hi[over], floor.fold_lo[over], floor.fold_k[over]
+    # signed excess: positive past the upper limit, negative past the lower one
+    d = np.where(theta > hi, theta - hi, theta - lo)
+    dofs = (3 * hin[:, :, None] + np.arange(3)).reshape(-1, 12)
+    f = np.bincount(dofs.ravel(), weights=((k * d)[:, None] * grad).ravel(), minlength=n)
+    K = k[:, None, None] * (grad[:, :, None] * grad[:, None, :] + d[:, None, None] * hess)
+    rows = np.repeat(dofs, 12, axis=1).ravel()
+    cols = np.tile(dofs, (1, 12)).ravel()
+    return 0.5 * float(k @ d**2), f, sp.csr_array(sp.coo_array((K.ravel(), (rows, cols)), shape=(n, n)))
 
