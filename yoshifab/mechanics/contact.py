@@ -29,6 +29,9 @@ fold until their facets stack. Here:
   along the tangent's negative mode at a saddle), so it lands in the nearest *stable* equilibrium
   downhill, which is what a damped dynamic jump reaches, without integrating the dynamics (the drop's
   path through time is not asked for, only where it lands and the load there).
+* **the strips' floor** (``floor.TriangleFloor``, optional in ``minimize`` and ``plate_stroke``): its
+  penalty joins the potential, and a descent step or a plate step that would crush a strip triangle
+  or fold a hinge through flat is refused (halved, or taken as a jump).
 """
 
 from __future__ import annotations
