@@ -136,15 +136,24 @@ def whole_stroke(out: Path, stroke_mm: float = 70.0) -> None:
               f"height at the end: {', '.join(f'{g:.2f}' for g in doc['module_gaps_mm'])} mm")
         print("  stopped:", doc["stopped"])
         name, title = names[profile]
+        measured_top = 0.0
         for i, f in enumerate(sorted(glob.glob(str(root / "tests" / "data" / "mechanics" / f"{name}_Test_*.csv")))):
             c = curves.read_curve(f)
+            measured_top = max(measured_top, float(np.max(c.load_N)))
             ax.plot(c.displacement_mm, c.load_N, color="0.75", lw=0.8, label="measured (7 repeats)" if i == 0 else None)
         d = np.asarray(doc["curve"]["displacement_mm"])
         ax.plot(d, F, color="#b5352f", lw=1.4, label=f"model: {len(pops)} pop-ins, {cpu:.0f} s CPU")
         if doc["stopped"]:
             ax.plot(d[-1], F[-1], "X", color="#b5352f", ms=10, mec="k",
-                    label=f"model stops at {d[-1]:.1f} mm (a crease strip crushed flat)")
+                    label=f"model stops at {d[-1]:.1f} mm (its descent found no stable state)")
         ax.axvline(last_meas, color="0.4", ls="--", lw=0.8, label=f"measured last pop-in {last_meas} mm")
+        top = max(measured_top, float(F.max()))
+        if doc["folded_at_mm"] is not None:
+            ax.axvline(doc["folded_at_mm"], color="#b5352f", ls=":", lw=1.0,
+                       label=f"model folded at {doc['folded_at_mm']:.1f} mm (beyond: the stack's penalty)")
+            top = max(measured_top, float(F[d < doc["folded_at_mm"]].max()))
+        # past the fold the stack's penalty rises to kN: the scale is the test's, up to the fold
+        ax.set_ylim(-2, 1.15 * top)
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("plate travel, mm")
         ax.set_ylabel("load, N")
