@@ -299,3 +299,23 @@ def test_a_strip_hinge_folded_past_its_limit_meets_the_penalty_closed_form():
     assert dihedral(m.x0 + wing_at(phi + 0.1).reshape(4, 3), hinge)[0] < 1.0
     assert not fl.allows(np.zeros(12), wing_at(phi + 0.1), m)
     assert fl.allows(np.zeros(12), wing_at(phi - 0.1), m)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("profile, last_measured_mm", [
+    pytest.param("table2-tpu", 59.7, id="tpu"),
+    pytest.param("table2", 67.9, id="nylon", marks=pytest.mark.xfail(
+        strict=True, reason="folded at 58.6 mm against the measured last pop-in at 67.9 (the stack is the "
+                            "kinematic 000 height; docs/mechanics.md, the whole stroke)")),
+])
+def test_the_whole_stroke_is_folded_within_3_mm_of_the_measured_last_pop_in(profile, last_measured_mm):
+    """Issue 24's bar for the whole stroke: followed to 70 mm, never a pull, folded within 3 mm of the
+    measured last pop-in (the authors' data summary)."""
+    from yoshifab.mechanics import loadtests
+    from yoshifab.params import load_profile, make_params
+
+    doc = loadtests.compression(make_params(load_profile(profile)), stroke_mm=70.0)
+    assert doc["converged"] and doc["reached_mm"] == pytest.approx(70.0)
+    assert min(doc["curve"]["load_N"]) >= -1e-9
+    assert doc["folded_at_mm"] is not None
+    assert abs(doc["folded_at_mm"] - last_measured_mm) <= 3.0
