@@ -29,6 +29,9 @@ fold until their facets stack. Here:
   along the tangent's negative mode at a saddle), so it lands in the nearest *stable* equilibrium
   downhill, which is what a damped dynamic jump reaches, without integrating the dynamics (the drop's
   path through time is not asked for, only where it lands and the load there).
+* **the strips' floor** (``floor.TriangleFloor``, optional in ``minimize`` and ``plate_stroke``): its
+  penalty joins the potential, and a descent step or a plate step that would crush a strip triangle
+  or fold a hinge through flat is refused (halved, or taken as a jump).
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ import scipy.sparse as sp
 
 from ..errors import ParamError
 from .elements import Model, bar_lengths, dihedral, free_dofs, internal
+from .floor import TriangleFloor, floor_terms
 from .newton import Factor, Space, extent_mm, floor_N, newton_solve, softest_mode
 from .paths import GROWTH
 
@@ -122,7 +126,7 @@ def stack_terms(stack: FoldedStack, u: np.ndarray):
     return 0.5 * k * float(gp @ gp), np.asarray(f).reshape(-1), sp.csr_array(K)
 
 
-def energy(model: Model, u: np.ndarray, stack: FoldedStack | None = None) -> float:
+def energy(model: Model, u: np.ndarray, stack: FoldedStack | None = None, floor: TriangleFloor | None = None) -> float:
     """The total potential at ``u`` (no external work: the plates' loads are reactions), N mm."""
     x = model.x0 + u.reshape(-1, 3)
     e = 0.5 * float(model.bar_k @ (bar_lengths(x, model.bars) - model.bar_rest_mm) ** 2)
@@ -131,14 +135,26 @@ def energy(model: Model, u: np.ndarray, stack: FoldedStack | None = None) -> flo
     if stack is not None:
         g = np.minimum(stack.gaps_mm(u), 0.0)
         e += 0.5 * stack.k_N_per_mm * float(g @ g)
+    if floor is not None:
+        e += floor.energy(u, model)
     return e
 
 
-def _total(model, u, stack):
+def _extras(model, u, stack, floor):
+    """The contact terms that are not elements (the stack's, the floor's): (energy, force, tangent or
+    None); nothing pressed adds exactly nothing."""
+    e, f, K = 0.0, np.zeros(model.n_dofs), None
+    for terms in ([] if stack is None else [stack_terms(stack, u)]) + ([] if floor is None else
+                                                                        [floor_terms(floor, model, u)]):
+        e2, f2, K2 = terms
+        if K2 is not None:
+            e, f, K = e + e2, f + f2, (K2 if K is None else sp.csr_array(K + K2))
+    return e, f, K
+
+
+def _total(model, u, stack, floor=None):
     e, f, K = internal(model, u)
-    if stack is None:
-        return e, f, K
-    e2, f2, K2 = stack_terms(stack, u)
+    e2, f2, K2 = _extras(model, u, stack, floor)
     return e + e2, f + f2, (K if K2 is None else sp.csr_array(K + K2))
 
 
@@ -154,7 +170,7 @@ class Descent:
 
 
 def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | None = None, tol: float = 1e-9,
-             max_iterations: int = 400, max_move_mm: float = 1.0) -> Descent:
+             max_iterations: int = 400, max_move_mm: float = 1.0, floor: TriangleFloor | None = None) -> Descent:
     """The nearest stable equilibrium downhill of ``u`` in ``space`` (the other DOFs as given).
 
     Newton on the total potential: where the tangent is not positive definite it is shifted by
@@ -163,13 +179,16 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
     energy landscape in short steps, not one long one into a far valley); at a stationary point that
     is not a minimum (a saddle: the tangent has a negative pivot) it steps along the softest mode,
     downhill, and goes on. Converged: the residual at the tolerance and the tangent positive definite.
+    With a ``floor``, its penalty is in the potential and the line search refuses a step that takes a
+    guarded triangle below ``GUARD_FRACTION`` of its floor or across its axis (``TriangleFloor.allows``):
+    halved instead, as a step that would invert an element is.
     """
     u = u.copy()
     extent = extent_mm(model)
-    e = energy(model, u, stack)
+    e = energy(model, u, stack, floor)
     mu_last = 1e-5
     for it in range(max_iterations + 1):
-        _, f, K = _total(model, u, stack)
+        _, f, K = _total(model, u, stack, floor)
         g = space.reduce(f)
         res = float(np.linalg.norm(g))
         fac = space.factorize(K)
@@ -187,7 +206,7 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
             if mode is None:
                 break
             du = 1e-3 * max_move_mm * mode / np.abs(mode).max()
-            if energy(model, u - space.expand(du), stack) < energy(model, u + space.expand(du), stack):
+            if energy(model, u - space.expand(du), stack, floor) < energy(model, u + space.expand(du), stack, floor):
                 du = -du
         else:
             diag = K.diagonal()
@@ -213,8 +232,8 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
         alpha = 1.0
         for _ in range(30):
             trial = u + space.expand(alpha * du)
-            e_try = energy(model, trial, stack)
-            if e_try <= e + 1e-4 * alpha * min(slope, 0.0) + 1e-13 * abs(e):
+            e_try = energy(model, trial, stack, floor)
+            if (floor is None or floor.allows(u, trial, model)) and e_try <= e + 1e-4 * alpha * min(slope, 0.0) + 1e-13 * abs(e):
                 break
             alpha *= 0.5
         else:
@@ -256,18 +275,18 @@ class Stroke:
     crushed_hinge: int | None = None
 
 
-def _jump(model, c, u, f, active, s_new, stack, tol):
+def _jump(model, c, u, f, active, s_new, stack, tol, floor=None):
     """Where the boom lands when the plate reaches ``s_new`` and the state ``u`` has no equilibrium
     nearby: ``minimize`` with the active set corrected until it holds; (u, f, active, factor,
     iterations), or the state the descent reached when it failed."""
     act = active | (c.z0 + u[c.dofs] > c.z_plate0 - s_new)
     its = 0
     for _ in range(2 * len(c.nodes) + 2):
-        desc = minimize(model, c.space(act), c.place(u, act, s_new), stack, tol)
+        desc = minimize(model, c.space(act), c.place(u, act, s_new), stack, tol, floor=floor)
         its += desc.iterations
         if not desc.converged:
             return desc.u
-        _, f_new, _ = _total(model, desc.u, stack)
+        _, f_new, _ = _total(model, desc.u, stack, floor)
         nxt = c.update(desc.u, f_new, act, s_new)
         if nxt is None:
             return desc.u, f_new, act, desc.factor, its
@@ -333,7 +352,8 @@ class _Contact:
 
 
 def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: FoldedStack | None = None,
-                 tol: float = 1e-9, max_iterations: int = 25, cutbacks: int = 4, progress=None) -> Stroke:
+                 tol: float = 1e-9, max_iterations: int = 25, cutbacks: int = 4, progress=None,
+                 floor: TriangleFloor | None = None) -> Stroke:
     """Follow the top plate through ``travel_mm`` (its travel at each step, mm, from ``u0``'s contact).
 
     Each step solves the equilibrium at the plate's new position from the last state (Newton, its
@@ -348,6 +368,8 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
         u0: the starting equilibrium (e.g. the relaxed, prestressed boom, free of load).
         travel_mm: the plate's travel at each recorded step, mm (increasing: pressing; may decrease).
         stack: the folded stack's contact, or None.
+        floor: the crease strips' triangle floor (``strip_floor``), or None: a step whose state takes a
+            triangle below its guard is refused (cut, or taken as a jump), as the descent's are.
         tol, max_iterations: Newton's tolerance and iterations per step.
         cutbacks: halvings of a failing step before it is taken as a jump.
         progress: optional callable(fraction).
@@ -357,15 +379,15 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
         raise ParamError("travel_mm", "must be a non-empty list of finite plate positions", "give e.g. [0.1, 0.2]")
     nodes = np.asarray(plate_nodes, dtype=np.int64)
     c = _Contact(model, nodes, model.x0[nodes, 2] + u0[3 * nodes + 2])
-    extra = None if stack is None else (lambda v: stack_terms(stack, v))
+    extra = None if stack is None and floor is None else (lambda v: _extras(model, v, stack, floor))
     active = np.ones(len(nodes), dtype=bool)
     u = c.place(u0, active, 0.0)
-    _, f, _ = _total(model, u, stack)
+    _, f, _ = _total(model, u, stack, floor)
     out_d, out_F, out_n, out_g, out_u, jumps = [0.0], [c.load(f, active)], [int(active.sum())], [], [u.copy()], []
     gaps = (lambda v: stack.gaps_mm(v)) if stack is not None else (lambda v: np.zeros(0))
     out_g.append(gaps(u))
     s, iterations = 0.0, 0
-    _, _, K0 = _total(model, u, stack)
+    _, _, K0 = _total(model, u, stack, floor)
     # (factor, tangent, active set) of the last state reached, for the predictor
     last = (c.space(active).factorize(K0), K0, active)
     step_ref = None        # (|du|, dh) of the last continuous step, for the continuity check
@@ -391,7 +413,7 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
             r = newton_solve(model, space, u_pred, np.zeros(space.size), tol, max_iterations, factor=factor,
                              extra=extra)
             iterations += r.iterations
-            if not r.converged or r.end_unstable:
+            if not r.converged or r.end_unstable or (floor is not None and not floor.allows(u, r.u, model)):
                 return None
             if first:
                 moved = float(np.linalg.norm(u_pred - u))
@@ -432,7 +454,7 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
                 h *= 0.5
                 continue
             # The equilibrium followed has ended (or turned unstable): the boom jumps.
-            landed = _jump(model, c, u, f, active, s + h, stack, tol)
+            landed = _jump(model, c, u, f, active, s + h, stack, tol, floor)
             if not isinstance(landed, tuple):
                 stopped = (f"the jump at plate travel {s + h:.4g} mm (load {c.load(f, active):.4g} N) found "
                            "no stable equilibrium (the descent did not converge)")
@@ -446,7 +468,7 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
             u, f, active, fac, its = landed
             iterations += its
             s += h
-            _, _, K = _total(model, u, stack)
+            _, _, K = _total(model, u, stack, floor)
             last, step_ref = (fac, K, active), None
             jumps.append({"displacement_mm": float(s), "load_N": float(before), "to_load_N": c.load(f, active),
                           "step": len(out_d)})

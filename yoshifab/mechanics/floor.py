@@ -1,0 +1,231 @@
+"""The crease strips' triangles cannot be crushed flat: a floor on their heights (issue 24).
+
+A bar-and-hinge strip is a row of slivers (a crease ~25 mm long, ~1 mm wide at resolution 1); pressed
+across, a sliver's wing node can be pushed onto its hinge's axis, where the dihedral angle is undefined
+and the hinge's force unbounded: that is where the whole stroke stopped. The printed strip is TPU
+``t3`` thick, so its two sides cannot come closer than that: each strip triangle's height (its wing's
+distance from the axis line) has a one-sided floor at ``t3``, below which the strip's own across
+stiffness ``E t3 / (1 - nu^2)`` over the width the triangle spans pushes it back (``strip_floor``,
+``floor_terms``). A penalty is finite at the axis, so the solvers also refuse a step that takes a
+triangle under a tenth of its floor or turns its height over (``TriangleFloor.allows``), as FE codes
+bound a step that would invert an element. The same holds for a fold: a hinge folded flat onto its
+neighbour (its angle at 0 or 2 pi, where it wraps and the energy jumps) is a collision of the two
+layers, so every hinge gets fold limits a TPU layer short of flat, with that layer's stiffness
+beyond, and a step across the wrap is refused. Above its floor and inside its limits nothing adds
+anything: an un-pressed state is bit-identical to one without the floor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .elements import Model, dihedral, dihedral_derivatives
+
+__all__ = ["GUARD_FRACTION", "TriangleFloor", "floor_terms", "height_derivatives", "height_vectors", "strip_floor",
+           "triangle_heights"]
+
+#: A guarded triangle may be pressed into its floor, but a descent or a step that takes it below this
+#: fraction of its floor height is refused (the height's direction, and the hinge's angle, would be
+#: lost near zero: an inverted element, which FE codes guard against the same way).
+GUARD_FRACTION = 0.1
+
+
+@dataclass(frozen=True)
+class TriangleFloor:
+    """A one-sided floor on the heights of the crease strips' triangles: the strip is TPU ``t3`` thick,
+    so a wing node cannot be pressed onto its hinge's axis (where the fold angle is undefined and the
+    hinge's force unbounded); below ``floor_mm`` the strip's own across stiffness pushes it back.
+
+    Attributes:
+        triangles: (T, 3) int nodes (wing, axis start, axis end): the wing's height above the axis line.
+        floor_mm: (T,) the height below which the penalty acts, mm (the strip's thickness t3).
+        k_N_per_mm: (T,) the penalty's stiffness, N/mm (the strip's ``E t3 / (1 - nu^2)`` over the
+            triangle's rest height, times the axis's rest length: the strip squeezed across its width).
+        hinges: (H, 4) int the hinges (i, j, k, l) whose fold is limited (none by default).
+        fold_lo, fold_hi: (H,) each one's limits, rad: its dihedral angle stays in (lo, hi) of (0, 2 pi),
+            a wing not folded through flat onto its neighbour.
+        fold_k: (H,) the limits' rotational stiffness beyond them, N*mm/rad.
+    """
+
+    triangles: np.ndarray
+    floor_mm: np.ndarray
+    k_N_per_mm: np.ndarray
+    hinges: np.ndarray = None
+    fold_lo: np.ndarray = None
+    fold_hi: np.ndarray = None
+    fold_k: np.ndarray = None
+
+    def __post_init__(self):
+        put = object.__setattr__
+        put(self, "hinges", np.asarray([] if self.hinges is None else self.hinges, dtype=np.int64).reshape(-1, 4))
+        for name in ("fold_lo", "fold_hi", "fold_k"):
+            put(self, name, np.asarray([] if getattr(self, name) is None else getattr(self, name), float).reshape(-1))
+
+    def fold_overs(self, u: np.ndarray, model: Model) -> np.ndarray:
+        """(H,) how far each guarded hinge's angle is past its fold limit, rad (0 inside the limits)."""
+        theta = dihedral(model.x0 + np.asarray(u, float).reshape(-1, 3), self.hinges)
+        return np.maximum(theta - self.fold_hi, 0.0) + np.maximum(self.fold_lo - theta, 0.0)
+
+    def energy(self, u: np.ndarray, model: Model) -> float:
+        """The floor's and the fold limits' penalty energy at ``u``, N mm."""
+        g = np.minimum(self.heights_mm(u, model) - self.floor_mm, 0.0)
+        e = 0.5 * float(self.k_N_per_mm @ g**2)
+        if len(self.hinges):
+            o = self.fold_overs(u, model)
+            e += 0.5 * float(self.fold_k @ o**2)
+        return e
+
+    def heights_mm(self, u: np.ndarray, model: Model) -> np.ndarray:
+        """(T,) each triangle's height (its wing's distance from the axis line) at ``u``, mm."""
+        x = model.x0 + np.asarray(u, float).reshape(-1, 3)
+        return triangle_heights(x, self.triangles)
+
+    def allows(self, u_from: np.ndarray, u_to: np.ndarray, model: Model) -> bool:
+        """True when the step from ``u_from`` to ``u_to`` may be taken: no triangle ends below
+        ``GUARD_FRACTION`` of its floor, and none has its height turned over (its wing gone across
+        its axis in one step, which the end state's height alone would not show)."""
+        v0 = height_vectors(model.x0 + np.asarray(u_from, float).reshape(-1, 3), self.triangles)
+        v1 = height_vectors(model.x0 + np.asarray(u_to, float).reshape(-1, 3), self.triangles)
+        h1 = np.linalg.norm(v1, axis=1)
+        if not (np.all(h1 >= GUARD_FRACTION * self.floor_mm) and np.all(np.einsum("ij,ij->i", v0, v1) > 0.0)):
+            return False
+        if not len(self.hinges):
+            return True
+        # a fold through 0 / 2 pi in one step: the angle wraps, the panel gone through its neighbour
+        t0 = dihedral(model.x0 + np.asarray(u_from, float).reshape(-1, 3), self.hinges)
+        t1 = dihedral(model.x0 + np.asarray(u_to, float).reshape(-1, 3), self.hinges)
+        return bool(np.all(np.abs(t1 - t0) < np.pi))
+
+
+def height_vectors(x: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(T, 3) each triangle's height vector: from the foot on the line through its second and third
+    nodes to its first node, mm."""
+    w, j, k = triangles.T
+    a, b = x[w] - x[j], x[k] - x[j]
+    t = np.einsum("ij,ij->i", a, b) / np.einsum("ij,ij->i", b, b)
+    return a - t[:, None] * b
+
+
+def triangle_heights(x: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(T,) the distance of each triangle's first node from the line through its other two, mm."""
+    w, j, k = triangles.T
+    b = x[k] - x[j]
+    return np.linalg.norm(np.cross(x[w] - x[j], b), axis=1) / np.linalg.norm(b, axis=1)
+
+
+def height_derivatives(x: np.ndarray, triangles: np.ndarray):
+    """Heights with their gradient and Hessian in the 9 coordinates (wing, axis start, axis end).
+
+    ``h = |a - t b|`` with ``a = x_w - x_j``, ``b = x_k - x_j`` and ``t = a.b / |b|^2`` the foot of
+    the height on the axis. ``t`` minimizes ``|a - t b|``, so the gradient is that at ``t`` held (the
+    envelope theorem): ``e (1, -(1 - t), -t)`` with ``e`` the unit height vector; the Hessian is the
+    held-``t`` one, ``c c^T (I - e e^T) / h``, less the foot's motion, ``g g^T / (h |b|^2)`` with ``g``
+    the gradient of ``(a - t b).b`` at ``t`` held.
+
+    Returns:
+        ``(h (T,), grad (T, 9), hess (T, 9, 9))``.
+    """
+    w, j, k = np.asarray(triangles, dtype=np.int64).reshape(-1, 3).T
+    a, b = x[w] - x[j], x[k] - x[j]
+    bb = np.einsum("ij,ij->i", b, b)
+    t = np.einsum("ij,ij->i", a, b) / bb
+    v = a - t[:, None] * b
+    h = np.linalg.norm(v, axis=1)
+    e = v / h[:, None]
+    c = np.stack([np.ones_like(t), t - 1.0, -t], axis=1)                     # (T, 3) node weights
+    grad = (c[:, :, None] * e[:, None, :]).reshape(-1, 9)
+    proj = (np.eye(3) - e[:, :, None] * e[:, None, :]) / h[:, None, None]
+    held = (c[:, :, None, None, None] * c[:, None, None, :, None] * proj[:, None, :, None, :])
+    held = held.reshape(-1, 9, 9)
+    gk = a - 2.0 * t[:, None] * b
+    g = np.concatenate([b, -b - gk, gk], axis=1)                             # d((a - t b).b)/dx, t held
+    hess = held - g[:, :, None] * g[:, None, :] / (h * bb)[:, None, None]
+    return h, grad, hess
+
+
+def strip_floor(boom) -> TriangleFloor:
+    """The floor on every crease-strip hinge's two triangles of ``boom`` (a ``model.Boom``), and the
+    fold limits of every hinge (none folds through flat onto its neighbour).
+
+    Each triangle's floor is the strip's thickness t3 (or half its rest height, if that is less, so
+    that no triangle starts pressed: the reference state stays unloaded by it); its stiffness is the
+    strip's across stiffness ``E t3 / (1 - nu^2)`` per mm of crease, over the triangle's rest height
+    (the strip's width it spans), times the axis's rest length.
+    """
+    m = boom.model
+    hinges = m.hinges[np.asarray(boom.groups["strip"][1], dtype=np.int64)]
+    tri = np.concatenate([hinges[:, [0, 1, 2]], hinges[:, [3, 1, 2]]])
+    # one entry per (wing, axis) pair: a triangle shared by two hinges on one axis counts once
+    key = np.column_stack([tri[:, 0], np.sort(tri[:, 1:], axis=1)])
+    _, first = np.unique(key, axis=0, return_index=True)
+    tri = tri[np.sort(first)]
+    rest = triangle_heights(m.x0, tri)
+    length = np.linalg.norm(m.x0[tri[:, 2]] - m.x0[tri[:, 1]], axis=1)
+    floor = np.minimum(boom.stack.strip_t_mm, 0.5 * rest)
+    k = boom.stack.strip_stretch_N_per_mm2() * length / rest
+    # Fold limits, on every hinge (a panel's too: a facet pair folded onto itself is the same
+    # collision): a hinge folded flat (0 or 2 pi) lays its wing on its neighbour, their TPU layers
+    # meeting at an angle t3 / h (h its shorter wing's height); beyond, the layer pressed by the wing
+    # turning, E (r dphi) / t3 over its height: a moment E h^3 l / (3 t3) dphi.
+    x = m.x0
+    hinges = m.hinges
+    i, j, kk, l = hinges.T
+    h = np.minimum(triangle_heights(x, hinges[:, [0, 1, 2]]), triangle_heights(x, hinges[:, [3, 1, 2]]))
+    t3 = boom.stack.strip_t_mm
+    margin = np.minimum(t3 / h, 0.5)
+    rest = m.hinge_rest
+    hi = np.maximum(2.0 * np.pi - margin, 0.5 * (rest + 2.0 * np.pi))
+    lo = np.minimum(margin, 0.5 * rest)
+    axis = np.linalg.norm(x[kk] - x[j], axis=1)
+    fold_k = boom.stack.strip_E_MPa * h**3 * axis / (3.0 * t3)
+    return TriangleFloor(tri, floor, k, hinges, lo, hi, fold_k)
+
+
+def floor_terms(floor: TriangleFloor, model: Model, u: np.ndarray):
+    """The floor's penalty at ``u``: ``(energy N mm, force (3N,) N, tangent or None)``.
+
+    Energy ``k/2 min(0, h - floor)^2`` per triangle; the tangent is the penalty's exact Hessian,
+    ``k (grad h grad h^T + (h - floor) hess h)``, for the triangles pressed (None when none is, so an
+    un-pressed state is bit-identical to one without the floor).
+    """
+    x = model.x0 + np.asarray(u, float).reshape(-1, 3)
+    n = model.n_dofs
+    e, f, K = 0.0, np.zeros(n), None
+    if len(floor.hinges):
+        over = np.flatnonzero(floor.fold_overs(u, model) > 0.0)
+        if over.size:
+            e, f, K = _fold_terms(floor, x, over, n)
+    h = triangle_heights(x, floor.triangles)
+    pressed = np.flatnonzero(h < floor.floor_mm)
+    if not pressed.size:
+        return e, f, K
+    tri = floor.triangles[pressed]
+    h, grad, hess = height_derivatives(x, tri)
+    k = floor.k_N_per_mm[pressed]
+    gap = h - floor.floor_mm[pressed]                                        # < 0
+    dofs = (3 * tri[:, :, None] + np.arange(3)).reshape(-1, 9)
+    f_tri = np.bincount(dofs.ravel(), weights=((k * gap)[:, None] * grad).ravel(), minlength=n)
+    K_el = k[:, None, None] * (grad[:, :, None] * grad[:, None, :] + gap[:, None, None] * hess)
+    rows = np.repeat(dofs, 9, axis=1).ravel()
+    cols = np.tile(dofs, (1, 9)).ravel()
+    K_tri = sp.csr_array(sp.coo_array((K_el.ravel(), (rows, cols)), shape=(n, n)))
+    return e + 0.5 * float(k @ gap**2), f + f_tri, (K_tri if K is None else sp.csr_array(K + K_tri))
+
+
+def _fold_terms(floor: TriangleFloor, x: np.ndarray, over: np.ndarray, n: int):
+    """The fold limits' energy, force and tangent for the hinges ``over`` their limits."""
+    hin = floor.hinges[over]
+    theta, grad, hess = dihedral_derivatives(x, hin)
+    hi, lo, k = floor.fold_hi[over], floor.fold_lo[over], floor.fold_k[over]
+    # signed excess: positive past the upper limit, negative past the lower one
+    d = np.where(theta > hi, theta - hi, theta - lo)
+    dofs = (3 * hin[:, :, None] + np.arange(3)).reshape(-1, 12)
+    f = np.bincount(dofs.ravel(), weights=((k * d)[:, None] * grad).ravel(), minlength=n)
+    K = k[:, None, None] * (grad[:, :, None] * grad[:, None, :] + d[:, None, None] * hess)
+    rows = np.repeat(dofs, 12, axis=1).ravel()
+    cols = np.tile(dofs, (1, 12)).ravel()
+    return 0.5 * float(k @ d**2), f, sp.csr_array(sp.coo_array((K.ravel(), (rows, cols)), shape=(n, n)))
+
