@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 
 from yoshifab.errors import ParamError
-from yoshifab.mechanics.bending import linear_response, loaded_rhombus, rig
-from yoshifab.mechanics.elements import free_dofs, internal
+from yoshifab.mechanics.bending import linear_response, loaded_rhombus, rig, unit_travel
 from yoshifab.params import default_params
 
 
@@ -69,15 +68,7 @@ def test_the_supports_carry_the_ring_force_half_each_and_turn_alike():
     force, half at each end, and the two supports turn by the same angle."""
     r = rigged("111", "valley")
     m = r.model
-    import scipy.sparse as sp
-    from scipy.sparse.linalg import splu
-
-    _, _, K = internal(m, r.u0)
-    K = sp.csr_array(K)
-    rest = np.setdiff1d(free_dofs(m), r.ring_dofs)
-    u = np.zeros(m.n_dofs)
-    u[r.ring_dofs] = -1.0
-    u[rest] = splu(sp.csc_array(K[rest][:, rest])).solve(-(K[rest][:, r.ring_dofs] @ u[r.ring_dofs]))
+    K, u = unit_travel(r)
     f = K @ u
     push = -f[r.ring_dofs].sum()
     n = len(m.x0)

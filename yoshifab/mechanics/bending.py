@@ -220,9 +220,9 @@ def rig(p: Params, centre_state: str = "111", load_side: str = "valley", span_mm
     return Rig(rigged, u, ring, 3 * ring, angle, span, chord, boom, dep.annealed)
 
 
-def linear_response(r: Rig) -> dict:
-    """The ring's linear stiffness and the bending stiffness at the unloaded rig (one factorization):
-    the tangent there, the ring's nodes moved together along -x by a unit, free across it."""
+def unit_travel(r: Rig):
+    """The tangent ``K`` at the unloaded rig and the displacement ``u`` with the ring's nodes moved
+    together along -x by a unit (free across it), everything else in equilibrium (one factorization)."""
     import scipy.sparse as sp
     from scipy.sparse.linalg import splu
 
@@ -230,11 +230,17 @@ def linear_response(r: Rig) -> dict:
     _, _, K = internal(m, r.u0)
     K = sp.csr_array(K)
     rest = np.setdiff1d(free_dofs(m), r.ring_dofs)
-    g = np.zeros(m.n_dofs)
+    u = np.zeros(m.n_dofs)
+    u[r.ring_dofs] = -1.0
+    u[rest] = splu(sp.csc_array(K[rest][:, rest])).solve(-(K[rest][:, r.ring_dofs] @ u[r.ring_dofs]))
+    return K, u
+
+
+def linear_response(r: Rig) -> dict:
+    """The ring's linear stiffness and the bending stiffness at the unloaded rig (``unit_travel``)."""
+    K, u = unit_travel(r)
+    g = np.zeros(r.model.n_dofs)
     g[r.ring_dofs] = -1.0
-    ur = splu(sp.csc_array(K[rest][:, rest])).solve(-(K[rest][:, r.ring_dofs] @ g[r.ring_dofs]))
-    u = g.copy()
-    u[rest] = ur
     force = float(g @ (K @ u))  # the ring's push, N per mm of travel
     theta = float(r.angle @ u)
     moment = force * r.span_mm / 4
@@ -313,5 +319,5 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
     }
 
 
-__all__ = ["CENTRE", "RING_GAP", "Rig", "SIDES", "bending", "linear_response", "loaded_rhombus", "rig",
+__all__ = ["CENTRE", "RING_GAP", "Rig", "SIDES", "bending", "linear_response", "loaded_rhombus", "rig", "unit_travel",
            "ring_nodes"]
