@@ -24,6 +24,12 @@ the crease walls meeting). Its force and tangent are the chain rule through the 
 derivatives; the tangent is taken as zero at ``phi = phi_c`` exactly (a state built at its contact is
 not stiffened by it).
 
+A *membrane* is a coupled pair network (``web.pair_coupling``: the base round a vertex, its condensed
+plane-stress stiffness carried on the distances between its nodes): up to ``WEB_NODES`` nodes, the
+distance changes ``delta`` of its pairs, energy ``1/2 delta^T Q delta`` with ``Q`` symmetric positive
+semi-definite. Distances make it invariant to rigid motion in 3-D; its tangent is ``J^T Q J`` (``J`` the
+pairs' unit vectors) plus each pair's geometric term at the pair force ``(Q delta)_p``, as a bar's.
+
 Every element quantity is computed for all elements at once (stacked 3-vectors and 12 x 12 blocks) and
 assembled through one COO -> CSR conversion, which sums duplicate entries.
 """
@@ -35,6 +41,9 @@ from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
+
+#: The most nodes a membrane element has (a vertex's strip ends; fewer are padded with its first node).
+WEB_NODES = 8
 
 __all__ = ["Model", "bar_lengths", "dihedral", "dihedral_derivatives", "free_dofs", "internal", "mesh_bars_hinges",
            "stop_folds"]
@@ -57,6 +66,9 @@ class Model:
         stop_sign: (S, 2) +-1, each hinge's turn counted towards the guarded side.
         stop_angle: (S,) the contact fold phi_c, rad.
         stop_k: (S,) the stop's rotational stiffness beyond contact, N*mm/rad (times its length).
+        webs: (W, WEB_NODES) int the membrane elements' nodes (none by default).
+        web_pairs: (W, P, 2) int each membrane's pairs, as indices into its ``webs`` row.
+        web_q: (W, P, P) each membrane's coupling ``Q``, N/mm (zero rows for padded pairs).
     """
 
     x0: np.ndarray
@@ -70,6 +82,9 @@ class Model:
     stop_sign: np.ndarray = None
     stop_angle: np.ndarray = None
     stop_k: np.ndarray = None
+    webs: np.ndarray = None
+    web_pairs: np.ndarray = None
+    web_q: np.ndarray = None
 
     def __post_init__(self):
         # Normalise dtypes and empty shapes once, so every kernel can index without special cases.
@@ -85,14 +100,21 @@ class Model:
         for name in ("stop_sign", "stop_angle", "stop_k"):
             v = getattr(self, name)
             put(self, name, np.asarray([] if v is None else v, dtype=float).reshape((-1, 2) if name == "stop_sign" else -1))
+        put(self, "webs", np.asarray([] if self.webs is None else self.webs, dtype=np.int64).reshape(-1, WEB_NODES))
+        npair = 0 if self.web_q is None else np.asarray(self.web_q).shape[-1]
+        put(self, "web_pairs", np.asarray([] if self.web_pairs is None else self.web_pairs,
+                                          dtype=np.int64).reshape(len(self.webs), npair, 2))
+        put(self, "web_q", np.asarray([] if self.web_q is None else self.web_q, dtype=float).reshape(len(self.webs), npair, npair))
         n = len(self.x0)
+        if len(self.webs) and (self.web_lengths(self.x0) == 0.0).any():
+            raise ValueError("a membrane pair has zero length")
         if not len(self.stop_sign) == len(self.stop_angle) == len(self.stop_k) == len(self.stops):
             raise ValueError(f"stop_sign / stop_angle / stop_k need {len(self.stops)} entries, one per stop")
         if len(self.bar_k) != len(self.bars):
             raise ValueError(f"bar_k has {len(self.bar_k)} entries for {len(self.bars)} bars")
         if len(self.hinge_k) != len(self.hinges) or len(self.hinge_rest) != len(self.hinges):
             raise ValueError(f"hinge_k / hinge_rest need {len(self.hinges)} entries, one per hinge")
-        for name, idx in (("bars", self.bars), ("hinges", self.hinges), ("stops", self.stops)):
+        for name, idx in (("bars", self.bars), ("hinges", self.hinges), ("stops", self.stops), ("webs", self.webs)):
             if idx.size and (idx.min() < 0 or idx.max() >= n):
                 raise ValueError(f"{name} refer to nodes outside 0..{n - 1}")
         if self.fixed.size and (self.fixed.min() < 0 or self.fixed.max() >= 3 * n):
@@ -112,6 +134,17 @@ class Model:
         """Number of degrees of freedom, three per node."""
         return 3 * len(self.x0)
 
+    def web_lengths(self, x: np.ndarray) -> np.ndarray:
+        """(W, P) the membranes' pair distances at node positions ``x``, mm."""
+        xw = np.asarray(x, float)[self.webs]
+        w = np.arange(len(self.webs))[:, None]
+        return np.linalg.norm(xw[w, self.web_pairs[..., 1]] - xw[w, self.web_pairs[..., 0]], axis=2)
+
+    @cached_property
+    def web_rest_mm(self) -> np.ndarray:
+        """(W, P) the membranes' pair distances in the reference state, mm."""
+        return self.web_lengths(self.x0)
+
     @cached_property
     def bar_rest_mm(self) -> np.ndarray:
         """(B,) rest length of each bar, mm (the reference state is stress-free)."""
@@ -119,20 +152,24 @@ class Model:
 
     @cached_property
     def _element_dofs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        # (B, 6), (H, 12) and (S, 24) global DOFs of each element, in the order of its local coordinates.
+        # (B, 6), (H, 12), (S, 24) and (W, 3 WEB_NODES) global DOFs of each element, in the order of
+        # its local coordinates.
         axes = np.arange(3)
         return ((3 * self.bars[:, :, None] + axes).reshape(-1, 6),
                 (3 * self.hinges[:, :, None] + axes).reshape(-1, 12),
-                (3 * self.stops.reshape(-1, 8)[:, :, None] + axes).reshape(-1, 24))
+                (3 * self.stops.reshape(-1, 8)[:, :, None] + axes).reshape(-1, 24),
+                (3 * self.webs[:, :, None] + axes).reshape(-1, 3 * WEB_NODES))
 
     @cached_property
     def _pattern(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         # The tangent's sparsity never changes: map every element entry to its CSR slot once, so
         # each assembly is one bincount instead of a COO sort (a third of internal() at 2,000 DOFs).
-        bd, hd, sd = self._element_dofs
+        bd, hd, sd, wd = self._element_dofs
+        nw = 3 * WEB_NODES
         rows = np.concatenate([np.repeat(bd, 6, axis=1).ravel(), np.repeat(hd, 12, axis=1).ravel(),
-                               np.repeat(sd, 24, axis=1).ravel()])
-        cols = np.concatenate([np.tile(bd, (1, 6)).ravel(), np.tile(hd, (1, 12)).ravel(), np.tile(sd, (1, 24)).ravel()])
+                               np.repeat(sd, 24, axis=1).ravel(), np.repeat(wd, nw, axis=1).ravel()])
+        cols = np.concatenate([np.tile(bd, (1, 6)).ravel(), np.tile(hd, (1, 12)).ravel(), np.tile(sd, (1, 24)).ravel(),
+                               np.tile(wd, (1, nw)).ravel()])
         keys, slot = np.unique(rows * self.n_dofs + cols, return_inverse=True)
         indptr = np.searchsorted(keys // self.n_dofs, np.arange(self.n_dofs + 1))
         return slot.reshape(-1), (keys % self.n_dofs).astype(np.int32), indptr.astype(np.int32)
@@ -284,6 +321,28 @@ def _stop_terms(model: Model, x: np.ndarray) -> tuple[float, np.ndarray, np.ndar
     return 0.5 * float(np.dot(model.stop_k, over ** 2)), (moment[:, None] * g).ravel(), k.ravel()
 
 
+def _web_terms(model: Model, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """The membranes' energy, (W*3*WEB_NODES,) force and (W*(3*WEB_NODES)^2,) tangent entries at ``x``."""
+    nw, m = len(model.webs), WEB_NODES
+    xw = x[model.webs]                                                      # (W, M, 3)
+    w = np.arange(nw)[:, None]
+    i, j = model.web_pairs[..., 0], model.web_pairs[..., 1]
+    d = xw[w, j] - xw[w, i]                                                 # (W, P, 3)
+    L = np.linalg.norm(d, axis=2)
+    e = d / L[..., None]
+    delta = L - model.web_rest_mm
+    t = np.einsum("wpq,wq->wp", model.web_q, delta)                         # pair forces, N
+    sel = np.zeros(model.web_pairs.shape[:2] + (m,))                        # (W, P, M): +1 at j, -1 at i
+    np.put_along_axis(sel, j[..., None], 1.0, axis=2)
+    np.put_along_axis(sel, i[..., None], -1.0, axis=2)
+    J = (sel[..., :, None] * e[..., None, :]).reshape(nw, -1, 3 * m)      # d delta / d x, (W, P, 3M)
+    force = np.einsum("wpa,wp->wa", J, t)
+    K = np.einsum("wpa,wpq,wqb->wab", J, model.web_q, J)
+    geo = (t / L)[..., None, None] * (np.eye(3) - e[..., :, None] * e[..., None, :])   # (W, P, 3, 3)
+    K += np.einsum("wpn,wpm,wpkl->wnkml", sel, sel, geo).reshape(nw, 3 * m, 3 * m)
+    return 0.5 * float(np.einsum("wp,wp->", delta, t)), force.ravel(), K.ravel()
+
+
 def internal(model: Model, u: np.ndarray) -> tuple[float, np.ndarray, sp.csr_array]:
     """Stored energy, internal force and tangent stiffness at displacement ``u``.
 
@@ -298,7 +357,7 @@ def internal(model: Model, u: np.ndarray) -> tuple[float, np.ndarray, sp.csr_arr
     u = np.asarray(u, dtype=float).reshape(-1)
     ndof = model.n_dofs
     x = model.x0 + u.reshape(-1, 3)
-    bar_dofs, hinge_dofs, stop_dofs = model._element_dofs
+    bar_dofs, hinge_dofs, stop_dofs, web_dofs = model._element_dofs
     energy = 0.0
     fvals, kvals = [], []
 
@@ -335,8 +394,15 @@ def internal(model: Model, u: np.ndarray) -> tuple[float, np.ndarray, sp.csr_arr
         fvals.append(f_stop)
         kvals.append(k_stop)
 
+    if len(model.webs):
+        e_web, f_web, k_web = _web_terms(model, x)
+        energy += e_web
+        fvals.append(f_web)
+        kvals.append(k_web)
+
     slot, indices, indptr = model._pattern
-    dofs = np.concatenate([bar_dofs.ravel(), hinge_dofs.ravel()] + ([stop_dofs.ravel()] if len(model.stops) else []))
+    dofs = np.concatenate([bar_dofs.ravel(), hinge_dofs.ravel()] + ([stop_dofs.ravel()] if len(model.stops) else [])
+                          + ([web_dofs.ravel()] if len(model.webs) else []))
     force = np.bincount(dofs, weights=np.concatenate(fvals), minlength=ndof) if fvals else np.zeros(ndof)
     data = np.bincount(slot, weights=np.concatenate(kvals), minlength=len(indices)) if kvals else np.zeros(0)
     K = sp.csr_array((data, indices, indptr), shape=(ndof, ndof))

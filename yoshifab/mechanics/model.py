@@ -44,6 +44,7 @@ from ..kinematics.module import boom
 from ..params import Params
 from .elements import Model, bar_lengths, dihedral
 from .stack import Stack, layer_stack
+from .web import membrane_arrays, vertex_membrane
 
 #: Stiffness of the links that hold a strip's end to its panel, over the stiffest other bar: stiff
 #: enough to be rigid (their strain is 1e-3 of the others'), soft enough to keep K well conditioned.
@@ -52,6 +53,9 @@ LINK_FACTOR = 30.0
 #: The element groups: each group's stiffnesses scale with one figure of the layer stack
 #: (``linear.group_scales``), which is what makes a sweep's stiffness a sum of fixed matrices.
 GROUPS = ("panel", "strip_inclined", "strip_horizontal", "web", "link")
+
+#: How the base round each vertex is modelled (``build``'s ``vertex_web``).
+VERTEX_WEBS = ("bars", "membrane")
 
 #: The default resolution (facet halves subdivided this many times per side); chosen from
 #: docs/mechanics-resolution.png (benchmarks/bench_mechanics.py).
@@ -75,6 +79,8 @@ class Boom:
             hinge indices).
         resolution: the mesh resolution.
         panel_node: (N,) True for the panels' own nodes (not the strips' ends or ground).
+        patches: the base membrane of each vertex (``web.Patch``, one per ``model.webs`` row; empty
+            unless built with ``vertex_web="membrane"``).
     """
 
     model: Model
@@ -87,6 +93,7 @@ class Boom:
     groups: dict = field(repr=False)
     resolution: int = 1
     panel_node: np.ndarray = field(default=None, repr=False)
+    patches: tuple = field(default=(), repr=False)
 
     def axial_vector(self) -> np.ndarray:
         """(3N,) w with w . u the mean axial (z) motion of the top ring, mm (down is negative)."""
@@ -107,6 +114,9 @@ class Boom:
             bars, hinges = self.groups[g]
             out[f"{g}.bar"] = float(e_bar[bars].sum())
             out[f"{g}.hinge"] = float(e_hinge[hinges].sum())
+        if len(m.webs):
+            delta = m.web_lengths(x) - m.web_rest_mm
+            out["web.membrane"] = 0.5 * float(np.einsum("wp,wpq,wq->", delta, m.web_q, delta))
         return out
 
 
@@ -238,10 +248,10 @@ def _half_normals(facet: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 @lru_cache(maxsize=64)
 def cached_model(beta_deg, states, L, d1, d2, stack, side_sign, resolution, imperfection_mm, strip_links,
-                 wall_contact=False):
+                 wall_contact=False, holes=None):
     """The model of one geometry and layer stack, made once (a sweep and the benchmarks ask often)."""
     return _build(beta_deg, states, L, d1, d2, stack, side_sign, resolution, imperfection_mm, strip_links,
-                  wall_contact)
+                  wall_contact, holes)
 
 
 def strip_side(p: Params) -> float:
@@ -255,7 +265,7 @@ def strip_side(p: Params) -> float:
 
 
 def build(p: Params, states, resolution: int = DEFAULT_RESOLUTION, imperfection_mm: float = 0.0,
-          strip_links: int = 1, wall_contact: bool = False) -> Boom:
+          strip_links: int = 1, wall_contact: bool = False, vertex_web: str = "bars") -> Boom:
     """The bar-and-hinge model of ``p`` printed and set in ``states`` (one per module, base first).
 
     Args:
@@ -268,6 +278,9 @@ def build(p: Params, states, resolution: int = DEFAULT_RESOLUTION, imperfection_
         wall_contact: give every interior one-link crease segment its walls' one-sided stop
             (``Stack.wall_contact``; ``elements.Model``'s stops). Off by default: docs/mechanics.md
             says what it changes and why it is not the default.
+        vertex_web: the base round each vertex: "bars" (default: a bar ``E t3 d / gap`` between every two
+            strip ends there) or "membrane" (``web.vertex_bars``: the base's outline less its relief
+            holes as plane-stress triangles, condensed onto the strip ends).
     """
     from ..errors import ParamError
     from ..kinematics.table1 import check_states
@@ -283,13 +296,21 @@ def build(p: Params, states, resolution: int = DEFAULT_RESOLUTION, imperfection_
         raise ParamError("strip_links", f"{strip_links!r} must be 1 or 2", "give strip_links=1 (the default) or 2")
     if not 1 <= int(resolution) <= 8:
         raise ParamError("resolution", f"{resolution} must be 1 to 8", "give resolution=1 (the default) .. 8")
+    if vertex_web not in VERTEX_WEBS:
+        raise ParamError("vertex_web", f"{vertex_web!r} is not one of {', '.join(VERTEX_WEBS)}",
+                         'give vertex_web="bars" (the default) or "membrane"')
+    holes = None
+    if vertex_web == "membrane":
+        from ..pattern import layout
+
+        holes = (float(layout(p).hole_offset), float(p.r1_mm), float(p.r2_mm))
     return cached_model(float(p.beta_deg), states, float(p.length_mm), float(p.d1_mm), float(p.d2_mm),
                    layer_stack(p), strip_side(p), int(resolution), float(imperfection_mm), int(strip_links),
-                   bool(wall_contact))
+                   bool(wall_contact), holes)
 
 
 def _build(beta_deg, states, L, d1, d2, stack: Stack, side_sign, r, imperfection_mm, strip_links=1,
-           wall_contact=False) -> Boom:
+           wall_contact=False, holes=None) -> Boom:
     w = L / 2 * math.tan(math.radians(beta_deg))
     kin, kin_names = _kinematic_facets(beta_deg, states, L)
     flat, tris, half, keys = _facet_mesh(L, w, d1, d2, r)
@@ -331,6 +352,7 @@ def _build(beta_deg, states, L, d1, d2, stack: Stack, side_sign, r, imperfection
     links: list = []
     end_tri: dict = {}   # a strip end node -> the panel triangle it hangs from (one facet half: one plane)
     stops: list = []     # (hinge A, hinge B, d) of every interior one-link strip segment
+    flat_of: dict = {}   # a strip end or ground node -> (facet, its point in the facet's flat frame)
 
     def node(pos):
         new_nodes.append(pos)
@@ -354,6 +376,7 @@ def _build(beta_deg, states, L, d1, d2, stack: Stack, side_sign, r, imperfection
             (tri, o), = edge_tris[(min(a, b), max(a, b))]
             pos = X[a] + f * (X[b] - X[a]) + side_sign * stack.eccentricity_mm * tn[tri]
             k = node(pos)
+            flat_of[k] = (a // P, flat[a % P] + f * (flat[b % P] - flat[a % P]))
             links.extend((k, int(v)) for v in tri_all[tri])
             ids.append(k)
             wings.append(int(o))
@@ -424,6 +447,12 @@ def _build(beta_deg, states, L, d1, d2, stack: Stack, side_sign, r, imperfection
     ground: list = []
     ring_of: list = []
     at_vertex: dict = {}
+    patches: list = []
+    membranes: list = []  # (nodes, pairs, Q) of each vertex's base membrane (``vertex_web="membrane"``)
+    grounds: dict = {}   # a vertex of an end ring -> its half channels' ground nodes there
+    # The facets' kinematic corners (apex, end 1, end 2, base middle) and shrunk ones in the flat frame.
+    kin_flat = {0: np.array([0.0, w]), 1: np.array([L / 2, 0.0]), 2: np.array([-L / 2, 0.0]), 3: np.zeros(2)}
+    shrunk = {0: flat[keys[(0, r)]], 1: flat[keys[(1, r, 0)]], 2: flat[keys[(-1, r, 0)]]}
     top_z = float(kin[..., 2].max())
     for lst in by_edge.values():
         f, name, seq, e0, e1, n0, n1 = lst[0]
@@ -453,6 +482,11 @@ def _build(beta_deg, states, L, d1, d2, stack: Stack, side_sign, r, imperfection
                 # the ground node sits on the kinematic edge, at the strip's offset from the panel
                 B.append(node(on_edge + (xs[k] - _foot(xs[k], X, links, k))))
                 ground.append(B[-1])
+                fa, q = flat_of[k]
+                c0, c1 = (kin_flat[o] for o in _kin_ends((0, 1, 2, 3), name))
+                flat_of[B[-1]] = (fa, c0 + (q - c0) @ (c1 - c0) / ((c1 - c0) @ (c1 - c0)) * (c1 - c0))
+            grounds.setdefault(n0, []).append(B[0])
+            grounds.setdefault(n1, []).append(B[-1])
             strip(A, B, WA, None, d / 2, "strip_" + kind, walls=1)
             at_vertex.setdefault(n0, []).append((A[0], d))
             at_vertex.setdefault(n1, []).append((A[-1], d))
@@ -464,7 +498,18 @@ def _build(beta_deg, states, L, d1, d2, stack: Stack, side_sign, r, imperfection
     # The web: round a vertex the base is one sheet (less its relief holes), not the strips' loose
     # ends. Every two strip ends at a vertex are joined by a bar of the TPU patch between them, a
     # channel wide (the mean of the two) and as long as they are apart.
-    for ends_ in at_vertex.values():
+    for name, ends_ in at_vertex.items():
+        if holes is not None and name[0] in ("ring", "mid"):
+            # The base round a real vertex as a membrane less its relief holes (``web``).
+            s_off, r1, r2 = holes
+            ends_f = [(a, *flat_of[a]) for a, _ in ends_]
+            gr = [(g_, *flat_of[g_]) for g_ in dict.fromkeys(grounds.get(name, []))]
+            nodes_, pt = vertex_membrane(name, kin_names, kin_flat, shrunk, ends_f, gr, s_off,
+                                         r1 if name[0] == "mid" else r2, stack.strip_E_MPa,
+                                         stack.strip_poisson, stack.strip_t_mm)
+            membranes.append((nodes_, pt.pairs, pt.coupling))
+            patches.append(pt)
+            continue
         for i in range(len(ends_)):
             for j in range(i + 1, len(ends_)):
                 (a, da), (b, db) = ends_[i], ends_[j]
@@ -486,7 +531,7 @@ def _build(beta_deg, states, L, d1, d2, stack: Stack, side_sign, r, imperfection
     fixed = np.concatenate([(3 * bottom[:, None] + np.arange(3)).ravel(), (3 * top[:, None] + np.arange(2)).ravel()])
     hinges_a = np.array(hinges)
     model = Model(x0=X, bars=bars_a, bar_k=bar_k, hinges=hinges_a, hinge_k=np.array(hinge_k),
-                  hinge_rest=dihedral(X, hinges_a), fixed=fixed,
+                  hinge_rest=dihedral(X, hinges_a), fixed=fixed, **membrane_arrays(membranes),
                   **(_wall_stops(X, stops, stack, tn, end_tri, side_sign) if wall_contact else {}))
     gh = np.array(h_group)
     groups = {g: (np.flatnonzero(b_group == g), np.flatnonzero(gh == g)) for g in GROUPS}
@@ -494,7 +539,7 @@ def _build(beta_deg, states, L, d1, d2, stack: Stack, side_sign, r, imperfection
     panel_node = np.zeros(len(X), bool)
     panel_node[:n_f * P] = True
     return Boom(model=model, stack=stack, states=states, top=top, bottom=bottom, facets=kin,
-                height_mm=top_z, groups=groups, resolution=r, panel_node=panel_node)
+                height_mm=top_z, groups=groups, resolution=r, panel_node=panel_node, patches=tuple(patches))
 
 
 def _wall_stops(X: np.ndarray, stops: list, stack: Stack, tn: np.ndarray, end_tri: dict, side_sign: float) -> dict:

@@ -96,7 +96,7 @@ def _kept_per_process(deploy_fn):
 @_kept_per_process
 def deploy(p: Params, states, resolution: int = DEFAULT_RESOLUTION, annealed: bool = True,
            free_top: bool = True, strip_links: int = 1, *, strip_rest: str = "folded",
-           wall_contact: bool = False) -> Deployed:
+           wall_contact: bool = False, vertex_web: str = "bars") -> Deployed:
     """The boom of ``p`` in ``states``, relaxed under the annealing prestress (or stress free).
 
     Args:
@@ -110,6 +110,7 @@ def deploy(p: Params, states, resolution: int = DEFAULT_RESOLUTION, annealed: bo
         strip_rest: "folded" (default) or "half-fold" (``STRIP_RESTS``).
         wall_contact: the crease walls' one-sided stops (``model.build``); the anneal sets them where
             000 pressed them together.
+        vertex_web: the base round each vertex, "bars" (default) or "membrane" (``model.build``).
 
     Raises:
         ParamError: ``strip_rest`` is not one of ``STRIP_RESTS``.
@@ -118,11 +119,12 @@ def deploy(p: Params, states, resolution: int = DEFAULT_RESOLUTION, annealed: bo
     if strip_rest not in STRIP_RESTS:
         raise ParamError("strip_rest", f"{strip_rest!r} is not one of {', '.join(STRIP_RESTS)}",
                          'give strip_rest="folded" (the default) or "half-fold"')
-    boom = build(p, states, resolution, strip_links=strip_links, wall_contact=wall_contact)
+    boom = build(p, states, resolution, strip_links=strip_links, wall_contact=wall_contact, vertex_web=vertex_web)
     m = boom.model
     if not annealed:
         return Deployed(boom, np.zeros(m.n_dofs), False, 0.0)
-    folded = build(p, ("000",) * len(boom.states), resolution, strip_links=strip_links, wall_contact=wall_contact)
+    folded = build(p, ("000",) * len(boom.states), resolution, strip_links=strip_links, wall_contact=wall_contact,
+                   vertex_web=vertex_web)
     strips = boom.groups["strip"][1]
     if not np.array_equal(folded.model.hinges[strips], m.hinges[strips]):
         raise GeometryError("the folded and the deployed model do not share their crease hinges")
