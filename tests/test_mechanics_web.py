@@ -180,3 +180,33 @@ def test_a_flat_membrane_in_3d_has_the_condensed_stiffness_in_plane():
 def test_vertex_web_is_checked():
     with pytest.raises(ParamError, match="vertex_web"):
         build(default_params(), ("111",) * 3, vertex_web="plate")
+
+
+def test_a_patch_is_no_stiffer_than_a_uniform_strain_allows(boom):
+    """The condensed stiffness is the least energy over the patch's motions with the strip ends given:
+    moved as a uniform dilation (an admissible field: the panels' edges and the strips' end lines carry
+    it exactly), each patch stores at most ``t A 2 E / (1 - nu)`` (the uniform field's energy), and, its
+    holes and free rims relaxing, less. (The bars' web, ``E t3 d / gap`` between every two strip ends,
+    stores 13x this bound at the default design's mid vertex: benchmarks/mechanics_vertex_web.py.)"""
+    p = default_params()
+    E_, nu = p.tpu.youngs_modulus_MPa, p.tpu.poisson_ratio
+    for pt in boom.patches:
+        u = pt.masters.ravel()
+        bound = p.t3_mm * pt.area_mm2 * 2 * E_ / (1 - nu)
+        assert 0.2 * bound < u @ pt.stiffness @ u < bound
+
+
+@pytest.mark.slow
+def test_the_pure_tpu_111_does_not_hold_the_annealing_prestress_on_the_membrane():
+    """The fifth round's finding (docs/mechanics.md): on the membrane, the pure-TPU 111 folds by itself
+    before the full annealing prestress (at ~48 % of it), for any TPU modulus (every stiffness and the
+    prestress scale with it), so the membrane cannot be the default while the anneal is the folded state's."""
+    from yoshifab.errors import GeometryError
+    from yoshifab.mechanics.prestress import deploy
+    from yoshifab.params import load_profile, make_params
+
+    with pytest.raises(GeometryError, match="does not settle"):
+        deploy(make_params(load_profile("table2-tpu")), ("111",) * 3, vertex_web="membrane")
+    # The nylon + TPU sample holds it.
+    dep = deploy(default_params(), ("111",) * 3, vertex_web="membrane")
+    assert dep.settle_mm < 0

@@ -45,7 +45,7 @@ import scipy.sparse as sp
 #: The most nodes a membrane element has (a vertex's strip ends; fewer are padded with its first node).
 WEB_NODES = 8
 
-__all__ = ["Model", "bar_lengths", "dihedral", "dihedral_derivatives", "free_dofs", "internal", "mesh_bars_hinges",
+__all__ = ["Model", "bar_lengths", "energy", "dihedral", "dihedral_derivatives", "free_dofs", "internal", "mesh_bars_hinges",
            "stop_folds"]
 
 
@@ -341,6 +341,22 @@ def _web_terms(model: Model, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarr
     geo = (t / L)[..., None, None] * (np.eye(3) - e[..., :, None] * e[..., None, :])   # (W, P, 3, 3)
     K += np.einsum("wpn,wpm,wpkl->wnkml", sel, sel, geo).reshape(nw, 3 * m, 3 * m)
     return 0.5 * float(np.einsum("wp,wp->", delta, t)), force.ravel(), K.ravel()
+
+
+def energy(model: Model, u: np.ndarray) -> float:
+    """The stored energy of every element (bars, hinges, stops, membranes) at displacement ``u``, N*mm:
+    ``internal``'s energy without its force and tangent (a line search's figure)."""
+    x = model.x0 + np.asarray(u, dtype=float).reshape(-1, 3)
+    e = 0.5 * float(np.dot(model.bar_k, (bar_lengths(x, model.bars) - model.bar_rest_mm) ** 2))
+    if len(model.hinges):
+        e += 0.5 * float(np.dot(model.hinge_k, (dihedral(x, model.hinges) - model.hinge_rest) ** 2))
+    if len(model.stops):
+        over = np.maximum(stop_folds(model, x) - model.stop_angle, 0.0)
+        e += 0.5 * float(np.dot(model.stop_k, over ** 2))
+    if len(model.webs):
+        delta = model.web_lengths(x) - model.web_rest_mm
+        e += 0.5 * float(np.einsum("wp,wpq,wq->", delta, model.web_q, delta))
+    return e
 
 
 def internal(model: Model, u: np.ndarray) -> tuple[float, np.ndarray, sp.csr_array]:
