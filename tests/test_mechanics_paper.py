@@ -62,14 +62,16 @@ def test_nylon_initial_stiffness_within_25_percent():
                    "the nylon facets' stiffness (its peak is the TPU sample's); it is set by the "
                    "annealing prestress (half of it: 77 N; the half-fold strip rest: 53.9 N, but then the "
                    "pure-TPU 111 does not settle; the crease walls' contact, opt-in, acts only under the default rest: 80.8 N "
-                   "at 1.78 mm but 54.1 N/mm), docs/mechanics.md")
+                   "at 1.78 mm but 54.1 N/mm; the base round each vertex as a membrane, opt-in, with the walls: 41.1 N at "
+                   "1.84 mm, 27.6 N/mm, but the pure-TPU 111 does not settle on it), docs/mechanics.md")
 def test_nylon_first_peak_within_25_percent():
     doc, m = predicted("table2"), measured("Nylon_Full_expand")
     assert doc["first_limit"]["load_N"] == pytest.approx(m["peak"], rel=0.25)
 
 
 @pytest.mark.xfail(strict=True, reason="model 0.69 mm against 2.86 (-76 %); every variant tried "
-                   "runs straight to a snap or bifurcation by 1.9 mm, docs/mechanics.md")
+                   "runs straight to a snap or bifurcation by 1.9 mm (the vertex membrane alone: 25.8 N at 2.15 mm, "
+                   "but 12.5 N/mm), docs/mechanics.md")
 def test_nylon_first_peak_displacement_within_30_percent():
     doc, m = predicted("table2"), measured("Nylon_Full_expand")
     assert doc["first_limit"]["displacement_mm"] == pytest.approx(m["at"], rel=0.30)

@@ -24,7 +24,9 @@ Elements (after Filipov et al. 2017 for the panels, Zhu & Filipov 2019 for the c
 * the strip hangs ``eccentricity`` below the panel's neutral plane on the base side: each strip end is
   a node held to its panel by three stiff bars, so that a force across a crease bends it;
 * with ``wall_contact=True`` (off by default), the walls' contact: a one-sided stop on each interior
-  crease segment's fold towards its walls, from ``d / h`` on (``Stack.wall_contact``, ``_wall_stops``).
+  crease segment's fold towards its walls, from ``d / h`` on (``Stack.wall_contact``, ``_wall_stops``);
+* the base round each vertex: bars ``E t3 d / gap`` between its strip ends (default) or, with
+  ``vertex_web="membrane"``, its outline less the relief holes as a condensed plane-stress membrane (``web``).
 
 The two end rings of the boom end in half channels (``d2 / 2``) on ground nodes: the bottom ones
 held, the top ones moved together by the compression plate (held in x and y; pinned, free to turn).
