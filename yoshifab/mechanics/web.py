@@ -92,7 +92,7 @@ def assemble(nodes: np.ndarray, tris: np.ndarray, D: np.ndarray, t_mm: float) ->
 
 
 def mesh(region: shapely.Geometry, h_mm: float = MESH_MM) -> tuple[np.ndarray, np.ndarray]:
-    """A triangle mesh of a polygon (with holes): its rims cut into pieces ``<= h_mm``, a grid of
+    """A triangle mesh of a polygon (with holes, or several): its rims cut into pieces ``<= h_mm``, a grid of
     interior points, Delaunay, and the triangles whose centres are inside kept.
 
     Returns:
@@ -186,8 +186,8 @@ def patch(polygon: np.ndarray, owner: list, masters: list[int], holes: list[tupl
     region = shapely.Polygon(polygon)
     for x, y, dia in holes:
         region = region.difference(shapely.Point(x, y).buffer(dia / 2, quad_segs=HOLE_SEGMENTS // 4))
-    if region.geom_type != "Polygon":
-        region = max(region.geoms, key=lambda g: g.area)
+    # Holes that cut the outline in pieces leave a MultiPolygon: each piece is meshed, held by its own
+    # strip ends and panel edges.
     nodes, tris = mesh(region, h_mm)
     K = assemble(nodes, tris, plane_stress(E_MPa, nu), t_mm)
     n, m = len(nodes), len(masters)
