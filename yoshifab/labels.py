@@ -13,7 +13,7 @@ same places (:func:`sheet_labels`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -22,7 +22,7 @@ from shapely.geometry import Polygon
 
 from . import tol
 from .params import Params
-from .pattern import Pattern, Sheet
+from .pattern import Pattern, Sheet, layout
 
 
 def _snap(region: shapely.Geometry) -> shapely.Geometry:
@@ -91,12 +91,14 @@ def text_boxes(text: str, x: float, y: float, h: float, s: float) -> np.ndarray:
 
 def text_region(text: str, x: float, y: float, h: float, s: float) -> shapely.Geometry:
     """:func:`text_boxes` as one region: each glyph's strokes united once per glyph and size
-    (:func:`_glyph_region`) and moved into place; the glyphs are a gap apart, so their
-    union is the set of them."""
-    parts = []
-    for c, x0, y0 in _placed(text, x, y, h, s):
-        parts.extend(shapely.get_parts(shapely.transform(_glyph_region(c, h, s), lambda xy, d=(x0, y0): xy + d)))
-    return shapely.multipolygons(parts)
+    (:func:`_glyph_region`) and moved into place, every glyph's parts in one call (each point
+    plus its glyph's corner); the glyphs are a gap apart, so their union is the set of them."""
+    placed = _placed(text, x, y, h, s)
+    glyphs = [shapely.get_parts(_glyph_region(c, h, s)) for c, _, _ in placed]
+    parts = np.concatenate(glyphs)
+    corner = np.repeat(np.array([(x0, y0) for _, x0, y0 in placed], float), [len(g) for g in glyphs], axis=0)
+    shift = np.repeat(corner, shapely.get_num_coordinates(parts), axis=0)
+    return shapely.multipolygons(shapely.transform(parts, lambda xy: xy + shift))
 
 
 @lru_cache(maxsize=512)
@@ -267,6 +269,12 @@ class RhombusLabel:
         """Where the drawings write the name: the middle of the strokes' box (else the facet's)."""
         x0, y0, x1, y1 = (self.strokes if self.strokes is not None else self.facet).bounds
         return (x0 + x1) / 2, (y0 + y1) / 2
+
+
+@lru_cache(maxsize=16)
+def design_labels(p: Params, sheet: Sheet, module_step: int) -> tuple[RhombusLabel, ...]:
+    """:func:`sheet_labels` of design ``p``'s ``sheet``, made once (a build's checks and its drawings both ask)."""
+    return sheet_labels(p, layout(replace(p, modules=1)), sheet, module_step) if sheet.first_module else ()
 
 
 def sheet_labels(p: Params, module: Pattern, sheet: Sheet, module_step: int) -> tuple[RhombusLabel, ...]:

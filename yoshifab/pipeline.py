@@ -77,7 +77,7 @@ def _token(number: str) -> str:
 
 
 class _Clock:
-    """Seconds per stage, in the order the stages ran."""
+    """Seconds per stage, in the order the stages first ran (a stage timed in parts: their sum)."""
 
     def __init__(self):
         self.timings: dict[str, float] = {}
@@ -85,7 +85,7 @@ class _Clock:
 
     def lap(self, stage: str) -> None:
         now = time.perf_counter()
-        self.timings[stage] = round(now - self._t, 6)
+        self.timings[stage] = round(self.timings.get(stage, 0.0) + now - self._t, 6)
         self._t = now
 
 
@@ -212,32 +212,35 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
     plan = Background(sheet_findings, p, reg, shared.widths)
     solids = sheet_solids(p, reg, method, shared.meshes)
     clock.lap("solids")
-    name = name or design_name(p)
-    stl = {f"{name}-{k}.stl": stl_bytes(s) for k, s in solids.items()}
-    clock.lap("stl")
     # The 3MF needs the solids and the parameters, not the checks' findings: it
-    # is made on another thread while the solids are checked (deflate and most
-    # of numpy release the GIL, so the two share the cores), and kept only if
-    # the checks pass. Its stage's time is what is left to wait for after them.
+    # is made on other threads from here on, while the STLs are written and the
+    # solids checked (deflate and most of numpy release the GIL, so they share
+    # the cores), and kept only if the checks pass.
+    name = name or design_name(p)
     names = threemf_names(name, flavor)
     head = report_head(p, name, reg, turned)
     unchecked = Build(p, name, pat, reg, solids, {}, (), head, turned)
     unwanted = threading.Event()
     threemf = Background(threemf_set, unchecked, list(names.values()), unwanted)
+    stl = {f"{name}-{k}.stl": stl_bytes(s) for k, s in solids.items()}
+    clock.lap("stl")
     findings, volumes = validate(p, pat, reg, solids, {k: stl[f"{name}-{k}.stl"] for k in solids}, shared.widths,
                                  plan.result)
     clock.lap("checks")
     report = sheet_report(head, p, pat, reg, solids, volumes, findings)
     draft = Build(p, name, pat, reg, solids, {}, tuple(findings), report, turned)
     if not draft.ok:  # nothing but the report will be written
-        unwanted.set()  # the 3MF's thread stops before its next flavour
+        unwanted.set()  # the 3MF's threads stop before their next flavour
         return replace(draft, report={**report, "timings_s": clock.timings})
+    drawings = {}
+    if patterns:  # the drawings need no 3MF: made while its threads finish (the files as before, in their order)
+        drawings = {f"{name}-pattern.svg": svg_bytes(draft), f"{name}.fold": fold_bytes(draft)}
+        clock.lap("pattern")
     files = dict(zip(names, threemf.result()))
     files.update(stl)
     clock.lap("3mf")
     if patterns:
-        files[f"{name}-pattern.svg"] = svg_bytes(draft)
-        files[f"{name}.fold"] = fold_bytes(draft)
+        files.update(drawings)
         lo, hi = sheet_box(reg)
         files[f"{name}-guide.html"] = build_guide_html(p, name, files, side_out(report), float(hi[0] - lo[0]))
         clock.lap("pattern")

@@ -8,15 +8,13 @@ strokes keep ``LABEL_INSET_MM`` from every edge of the facet.
 
 from __future__ import annotations
 
-from dataclasses import replace
 
 import numpy as np
 import shapely
 
 from .. import tol
 from ..params import Params
-from ..pattern import layout
-from ..labels import sheet_labels
+from ..labels import design_labels
 from ..regions import Regions
 from . import rules
 from .rules import Finding, Severity
@@ -30,7 +28,7 @@ def label_findings(p: Params, reg: Regions) -> list[Finding]:
     its facet's edge, and the rhombi whose name fits no facet."""
     if reg.sheet is None or not reg.sheet.first_module:
         return []
-    return check_labels(p, sheet_labels(p, layout(replace(p, modules=1)), reg.sheet, reg.module_step))
+    return check_labels(p, design_labels(p, reg.sheet, reg.module_step))
 
 
 def _thin_parts(region: shapely.Geometry, width: float) -> list:

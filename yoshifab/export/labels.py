@@ -1,18 +1,16 @@
 """The rhombus names on the drawings: where the print has them, as SVG text.
 
 The pattern SVG and the assembly sheet write each rhombus's name ("3B′") at
-the middle of its debossed strokes (``labels.sheet_labels``), so that a
+the middle of its debossed strokes (``labels.design_labels``), so that a
 drawing and the print name the same rhombus at the same place; a name that
 fits no facet (the print carries none) is still written, at its facet's middle.
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
 from html import escape
 
-from ..labels import RhombusLabel, sheet_labels
-from ..pattern import layout
+from ..labels import RhombusLabel, design_labels
 
 #: How the names are drawn (a grey that prints light beside the creases).
 LABEL_STYLE = 'font-family="sans-serif" font-size="3.5" fill="#555" text-anchor="middle" dominant-baseline="central"'
@@ -22,7 +20,7 @@ def region_labels(p, reg) -> tuple[RhombusLabel, ...]:
     """Every rhombus name of a sheet's regions (none when its rhombi are not named)."""
     if reg.sheet is None or not reg.sheet.first_module:
         return ()
-    return sheet_labels(p, layout(replace(p, modules=1)), reg.sheet, reg.module_step)
+    return design_labels(p, reg.sheet, reg.module_step)
 
 
 def label_texts(p, reg, to_svg) -> list[str]:
