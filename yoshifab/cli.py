@@ -5,8 +5,7 @@ Each command parses its options, calls one library function and prints (the term
 are imported inside the commands, and typer sees only the command run (:func:`_app`): each loads what it uses.
 """
 
-from __future__ import annotations
-
+# (No postponed annotations: typer would compile each option's annotation text on every run, 3.6 ms of a build.)
 import contextlib
 import copy
 import functools
