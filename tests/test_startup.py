@@ -2,6 +2,7 @@
 plain summary printer against rich's own bytes, the one-command app against the whole one,
 and the labels cut into the shared module mesh against the closed form of what they take."""
 
+import html
 import io
 import os
 import random
@@ -11,17 +12,20 @@ import sys
 import numpy as np
 import pytest
 import shapely
+from hypothesis import given, strategies as st
 from typer.testing import CliRunner
 
 from yoshifab import console
 from yoshifab.cli import _app, app
+from yoshifab.export import markup
 from yoshifab.params import default_params
 from yoshifab.pipeline import build
 
 
 def test_a_build_to_a_pipe_imports_none_of_what_it_does_not_use(tmp_path):
     """rich (the summary goes to a pipe), numpy.ma (np.unique's first plain call), importlib.resources,
-    concurrent.futures and the sweep machinery are not imported by a one-sheet build."""
+    concurrent.futures, html (export.markup escapes), tempfile (export.write makes its folder) and the
+    sweep machinery are not imported by a one-sheet build."""
     env = {k: v for k, v in os.environ.items() if k not in ("FORCE_COLOR", "TTY_COMPATIBLE", "TTY_INTERACTIVE")}
     # (a build ends with os._exit, skipping the teardown: here it is sys.exit, to list the modules after it)
     code = ("import os, sys, runpy; os._exit = sys.exit; sys.argv = ['yoshifab', 'build', '--modules', '2', "
@@ -36,10 +40,15 @@ def test_a_build_to_a_pipe_imports_none_of_what_it_does_not_use(tmp_path):
                             "print(' '.join(sys.modules))"], capture_output=True, text=True, env=env, check=True)
     theirs = set(floor.stdout.split())
     for name in {"rich", "numpy.ma", "importlib.resources", "concurrent.futures", "yoshifab.sweeps",
-                 "matplotlib"} - theirs:
+                 "matplotlib", "html", "tempfile"} - theirs:
         assert name not in loaded, name
     assert "wrote " in done.stdout
 
+
+
+@given(st.text(alphabet=st.sampled_from("&<>\"'a\u2032 ;#x"), max_size=40) | st.text(max_size=40), st.booleans())
+def test_markup_escapes_as_html_does(text, quote):
+    assert markup.escape(text, quote) == html.escape(text, quote)
 
 
 def test_a_build_that_skips_the_teardown_says_and_writes_all_it_would(tmp_path):

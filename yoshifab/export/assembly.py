@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 import re
-from html import escape as _html_escape
 
 import numpy as np
 import shapely
@@ -20,6 +19,7 @@ import shapely
 from ..segments import placed
 from ..regions import shift_steps
 from .labels import label_texts
+from .markup import escape as _html_escape
 from .png import figure_png, pyplot
 
 SEGMENT_COLORS = ("#1b6ac9", "#c9411b", "#2a9d4b", "#8a3fc9", "#c98f1b", "#1bb3c9")

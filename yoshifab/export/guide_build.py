@@ -14,10 +14,10 @@ from __future__ import annotations
 import base64
 import math
 from dataclasses import dataclass, fields
-from html import escape
 
 from ..kinematics.folded import folded_state
 from ..params import PROCESS_SOURCES, Params, Process
+from .markup import escape
 
 #: What each kind of file is for, by the end of its name.
 _FILE_ROLES = (

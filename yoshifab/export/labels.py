@@ -8,9 +8,8 @@ fits no facet (the print carries none) is still written, at its facet's middle.
 
 from __future__ import annotations
 
-from html import escape
-
 from ..labels import RhombusLabel, design_labels
+from .markup import escape
 
 #: How the names are drawn (a grey that prints light beside the creases).
 LABEL_STYLE = 'font-family="sans-serif" font-size="3.5" fill="#555" text-anchor="middle" dominant-baseline="central"'

@@ -26,11 +26,11 @@ import io
 import json
 import zipfile
 import threading
-from html import escape as _html_escape
 
 import numpy as np
 
 from ..params import BOOM_KEYS
+from .markup import escape as _html_escape
 
 FLAVORS = ("prusa", "cura", "bambu")
 

@@ -18,7 +18,6 @@ import errno
 import functools
 import os
 import shutil
-import tempfile
 from pathlib import Path
 
 from ..errors import ParamError, YoshifabError
@@ -65,6 +64,8 @@ def write_atomic(path: Path, data: bytes) -> None:
     Readers see the old file or the new one, never a part. (No fsync: that
     guards against power loss, not readers, and cost 0.1 s a build here.)
     """
+    import tempfile  # (here: a build writes folders, :func:`write_files`, and does not pay its import)
+
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     os.close(fd)
@@ -187,7 +188,7 @@ def write_files(directory: Path, files: dict[str, bytes], stale: tuple[str, ...]
     parent = directory.parent
     parent.mkdir(parents=True, exist_ok=True)
     _leftovers(parent, directory.name)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{directory.name}.tmp-{os.getpid()}-", dir=parent))
+    tmp = _new_folder(parent, f".{directory.name}.tmp-{os.getpid()}-")
     try:
         os.chmod(tmp, 0o777 & ~_umask())
         for name, data in files.items():
@@ -199,6 +200,18 @@ def write_files(directory: Path, files: dict[str, bytes], stale: tuple[str, ...]
     finally:
         shutil.rmtree(tmp, ignore_errors=True)  # the old set, or the new one if it never got in
     return [directory / name for name in files]
+
+
+def _new_folder(parent: Path, prefix: str) -> Path:
+    """A new empty folder in ``parent``, its name ``prefix`` and 16 random hex digits, only its
+    owner's (``tempfile.mkdtemp``'s job without its import: ``random``, 2 ms of a build's start-up)."""
+    while True:
+        path = parent / f"{prefix}{os.urandom(8).hex()}"
+        try:
+            os.mkdir(path, 0o700)
+            return path
+        except FileExistsError:  # (1 in 2^64)
+            continue
 
 
 def out_folder(out: Path | str) -> Path:
