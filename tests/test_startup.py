@@ -18,6 +18,7 @@ from typer.testing import CliRunner
 from yoshifab import console
 from yoshifab.cli import _app, app
 from yoshifab.export import markup
+from yoshifab.export.stl import cross_rows, row_norms
 from yoshifab.params import default_params
 from yoshifab.pipeline import build
 
@@ -49,6 +50,21 @@ def test_a_build_to_a_pipe_imports_none_of_what_it_does_not_use(tmp_path):
 @given(st.text(alphabet=st.sampled_from("&<>\"'a\u2032 ;#x"), max_size=40) | st.text(max_size=40), st.booleans())
 def test_markup_escapes_as_html_does(text, quote):
     assert markup.escape(text, quote) == html.escape(text, quote)
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_the_row_cross_products_and_norms_are_numpys_to_the_bit(dtype):
+    """stl.cross_rows and row_norms (the STL's normals, the volume, the degenerate-triangle check) give
+    np.cross's and np.linalg.norm's very floats, on random rows over 16 decades and on a solid's edges."""
+    rng = np.random.default_rng(7)
+    a = (rng.standard_normal((5000, 3)) * 10.0 ** rng.uniform(-8, 8, (5000, 1))).astype(dtype)
+    b = (rng.standard_normal((5000, 3)) * 10.0 ** rng.uniform(-8, 8, (5000, 1))).astype(dtype)
+    s = build(default_params(modules=2), patterns=False).solids["tpu"]
+    tri = s.vertices[s.triangles].astype(dtype)
+    for x, y in ((a, b), (a[:0], b[:0]), (tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])):
+        c = cross_rows(x, y)
+        assert c.dtype == np.cross(x, y).dtype and np.array_equal(c, np.cross(x, y))
+        assert np.array_equal(row_norms(c), np.linalg.norm(c, axis=1, keepdims=True))
 
 
 def test_a_build_that_skips_the_teardown_says_and_writes_all_it_would(tmp_path):

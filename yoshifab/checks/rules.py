@@ -14,6 +14,7 @@ import numpy as np
 import shapely
 
 from .. import tol
+from ..export.stl import cross_rows, row_norms
 from ..params import Params, fits_either_way
 
 
@@ -60,7 +61,7 @@ def is_closed_mesh(body: str, vertices: np.ndarray, triangles: np.ndarray, statu
     closed, oriented 2-manifold) and ``volume`` its enclosed volume.
     """
     tri = vertices[triangles]
-    areas = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    areas = 0.5 * row_norms(cross_rows(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]))[:, 0]
     bad = areas < 1e-9
     degenerate = int(np.count_nonzero(bad))
     where_bad = f" first at {np.round(tri[bad][0].mean(0), 3).tolist()}" if degenerate else ""
