@@ -79,7 +79,9 @@ def read_back(data: bytes, solid: Solid) -> tuple[np.ndarray, np.ndarray] | None
     corners = np.frombuffer(data, _RECORD, count, 84)["corners"]
     if not np.array_equal(corners.view("<u4"), f32[solid.triangles].view("<u4")):
         return None
-    if len(np.unique(f32.view(np.dtype((np.void, 12))).ravel(), return_counts=True)[0]) != len(f32):
+    words = f32.view("<u4")  # a point's three float32s as bits: one position, one triple
+    order = np.lexsort(words.T[::-1])
+    if len(f32) > 1 and (words[order[1:]] == words[order[:-1]]).all(axis=1).any():
         return None  # two vertices at one float32 position: a reader merges them
     return f32.astype(np.float64), solid.triangles
 
