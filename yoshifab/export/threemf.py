@@ -22,10 +22,10 @@ Bytes are deterministic: fixed zip dates, fixed order, fixed number format.
 
 from __future__ import annotations
 
+import _thread
 import io
 import json
 import zipfile
-import threading
 
 import numpy as np
 
@@ -267,25 +267,32 @@ def threemf_set(build, flavors, unwanted=None) -> list[bytes] | None:
     return None if any(m is None for m in made) else made
 
 
-class Background(threading.Thread):
+class Background:
     """``fn(*args)`` on a thread of its own, started at once; :meth:`result` waits for its
-    value or raises its exception (a plain thread: ``concurrent.futures`` would add its
-    own import and ``logging``'s, 13 ms of a small build's start-up)."""
+    value or raises its exception. A bare thread (``_thread``, documented as the low-level
+    API): ``threading.Thread.start`` waits until the new thread runs, which needs the GIL its
+    caller holds (1-25 ms of a 10-module build, the 3MF's own flavour waiting for the other's
+    thread), and ``concurrent.futures`` adds its own import and ``logging``'s (13 ms). Like a
+    daemon thread it is not joined at exit."""
 
     def __init__(self, fn, *args):
-        super().__init__(daemon=True)
         self._call, self._value, self._error = (fn, args), None, None
-        self.start()
+        self._done = _thread.allocate_lock()
+        self._done.acquire()  # released when fn has returned or raised
+        _thread.start_new_thread(self._run, ())
 
-    def run(self) -> None:
+    def _run(self) -> None:
         fn, args = self._call
         try:
             self._value = fn(*args)
         except BaseException as exc:  # noqa: BLE001 - handed to the caller by result()
             self._error = exc
+        finally:
+            self._done.release()
 
     def result(self):
-        self.join()
+        with self._done:  # (and released again: a second call returns at once)
+            pass
         if self._error is not None:
             raise self._error
         return self._value
