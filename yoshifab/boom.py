@@ -73,6 +73,7 @@ def build_boom(p: Params, name: str | None = None, method: str = "stack", flavor
     name = name or design_name(p)
     shared = DesignCache.of(p)
     check_design(p, shared.module)
+    shared.checked = True  # (not again for each segment)
     shared.tile = module_tile(p, shared.module)
     width, module_mm = sheet_width(shared.tile), round(2 * shared.module.pitch * tol.GRID_SCALE) / tol.GRID_SCALE
     specs = split(p, width, module_mm)

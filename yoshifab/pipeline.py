@@ -100,13 +100,15 @@ def threemf_names(name: str, flavor: str | None) -> dict[str, str]:
 class DesignCache:
     """What every sheet of one design has in common, made once and reused (a
     mutable cache, filled as the sheets are built): the one-module layout, its
-    regions, each kind of module mesh, and the width checks of each region."""
+    regions, each kind of module mesh, and the width checks of each region;
+    ``checked``: the design's bounds were checked (``checks.bounds.check_design``)."""
 
     module: Pattern
     tile: dict | None = None
     variants: dict = field(default_factory=dict)
     meshes: dict = field(default_factory=dict)
     widths: dict = field(default_factory=dict)
+    checked: bool = False
 
     @classmethod
     def of(cls, p: Params) -> "DesignCache":
@@ -200,7 +202,9 @@ def build(p: Params, name: str | None = None, method: str = "stack", flavor: str
     clock = _Clock()
     pat = layout(p)
     shared = shared or DesignCache.of(p)  # every module is the same: checked and modelled once
-    check_design(p, shared.module)
+    if not shared.checked:
+        check_design(p, shared.module)
+        shared.checked = True
     clock.lap("layout")
     if shared.tile is None:
         shared.tile = module_tile(p, shared.module)
