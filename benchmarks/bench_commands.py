@@ -1,12 +1,15 @@
 """Whole commands as a user runs them, taken in turn (interleaved) ``--repeat`` times, medians.
 
-    python benchmarks/bench_commands.py [--repeat 5]
+    python benchmarks/bench_commands.py [--repeat 5] [--against OTHER/bin/yoshifab] [--only build]
 
 The figures docs/performance.md ("Whole commands now") and the README's speed line quote: wall
 and CPU (user + sys of the child) medians, and each as a multiple of the import floor's in the
 same rounds (on a shared machine the ratios and CPU times move less than the wall times).
 PYTHONDONTWRITEBYTECODE is removed from the children's environment (a user's Python keeps its
-bytecode; this machine sets it, which recompiles the package on every command).
+bytecode; this machine sets it, which recompiles the package on every command). ``--against``
+takes each yoshifab command a second time with another install's ``yoshifab`` (a branch point's
+venv, say) in the same rounds, its rows marked ``[against]``; ``--only`` keeps the commands whose
+name starts with the word (and the floors).
 """
 
 from __future__ import annotations
@@ -22,8 +25,8 @@ import time
 SWEEP = ["sweep", "--vary", "beta=31.72:45:0.05", "--vary", "length=40,50,60", "--metrics-only"]
 
 
-def commands(out: str) -> dict[str, list[str]]:
-    y = ["yoshifab"]
+def commands(out: str, y: tuple[str, ...] = ("yoshifab",)) -> dict[str, list[str]]:
+    y = list(y)
     return {
         "import numpy, shapely, manifold3d (the floor)": ["python", "-c", "import numpy, shapely, manifold3d"],
         # the same with one OpenBLAS thread, as yoshifab's commands run (cli.main): the pool's start is not in it
@@ -45,10 +48,18 @@ def commands(out: str) -> dict[str, list[str]]:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--against", help="another install's yoshifab executable, taken in the same rounds")
+    ap.add_argument("--only", help="only the commands whose name starts with this (and the floors)")
     a = ap.parse_args()
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     with tempfile.TemporaryDirectory() as out:
         cmds = commands(out)
+        if a.only:
+            cmds = {k: v for k, v in cmds.items() if "floor" in k or k.startswith(a.only)}
+        if a.against:
+            other = commands(f"{out}/against", (a.against,))
+            cmds = {kk: vv for k, v in cmds.items()
+                    for kk, vv in ((k, v), *(((f"{k} [against]", other[k]),) if v[0] == "yoshifab" else ()))}
         runs: dict[str, list[float]] = {k: [] for k in cmds}
         cpu: dict[str, list[float]] = {k: [] for k in cmds}  # user + sys of the child: less moved by a busy machine
         for _ in range(a.repeat):
@@ -62,10 +73,10 @@ def main() -> None:
     f_wall, f_cpu = statistics.median(runs[floor]), statistics.median(cpu[floor])
     print(f"load average {os.getloadavg()[0]:.2f}; medians of {a.repeat} interleaved runs; x floor: the median "
           "over the floor's median")
-    print(f"{'':48s} {'wall s':>8s} {'(min)':>8s} {'x floor':>8s} {'CPU s':>8s} {'x floor':>8s}")
+    print(f"{'':58s} {'wall s':>8s} {'(min)':>8s} {'x floor':>8s} {'CPU s':>8s} {'x floor':>8s}")
     for k, v in runs.items():
         c = statistics.median(cpu[k])
-        print(f"{k:48s} {statistics.median(v):8.3f} {min(v):8.3f} {statistics.median(v) / f_wall:8.2f} {c:8.3f} "
+        print(f"{k:58s} {statistics.median(v):8.3f} {min(v):8.3f} {statistics.median(v) / f_wall:8.2f} {c:8.3f} "
               f"{c / f_cpu:8.2f}")
 
 
