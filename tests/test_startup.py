@@ -8,6 +8,7 @@ import os
 import random
 import subprocess
 import sys
+import threading
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ from yoshifab import console
 from yoshifab.cli import _app, app
 from yoshifab.export import markup
 from yoshifab.export.stl import cross_rows, row_norms
+from yoshifab.export.threemf import Background
 from yoshifab.params import default_params
 from yoshifab.pipeline import build
 
@@ -65,6 +67,19 @@ def test_the_row_cross_products_and_norms_are_numpys_to_the_bit(dtype):
         c = cross_rows(x, y)
         assert c.dtype == np.cross(x, y).dtype and np.array_equal(c, np.cross(x, y))
         assert np.array_equal(row_norms(c), np.linalg.norm(c, axis=1, keepdims=True))
+
+
+def test_a_background_call_gives_its_value_or_its_exception_however_often_asked():
+    """threemf.Background (a bare thread, not waited for at its start): result() waits, then gives the
+    value or raises the call's exception, and a second call gives the same at once."""
+    gate = threading.Event()
+    slow = Background(lambda: gate.wait(5) and 42)
+    gate.set()
+    assert slow.result() == 42 and slow.result() == 42
+    failing = Background(lambda: 1 / 0)
+    for _ in range(2):
+        with pytest.raises(ZeroDivisionError):
+            failing.result()
 
 
 def test_a_build_that_skips_the_teardown_says_and_writes_all_it_would(tmp_path):
