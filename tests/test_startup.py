@@ -27,7 +27,7 @@ from yoshifab.pipeline import build
 
 def test_a_build_to_a_pipe_imports_none_of_what_it_does_not_use(tmp_path):
     """rich (the summary goes to a pipe), numpy.ma (np.unique's first plain call), importlib.resources,
-    concurrent.futures, html (export.markup escapes), tempfile (export.write makes its folder) and the
+    concurrent.futures, html (export.markup escapes), tempfile (export.write makes its folder), csv and the
     sweep machinery are not imported by a one-sheet build."""
     env = {k: v for k, v in os.environ.items() if k not in ("FORCE_COLOR", "TTY_COMPATIBLE", "TTY_INTERACTIVE")}
     # (a build ends with os._exit, skipping the teardown: here it is sys.exit, to list the modules after it)
@@ -43,7 +43,7 @@ def test_a_build_to_a_pipe_imports_none_of_what_it_does_not_use(tmp_path):
                             "print(' '.join(sys.modules))"], capture_output=True, text=True, env=env, check=True)
     theirs = set(floor.stdout.split())
     for name in {"rich", "numpy.ma", "importlib.resources", "concurrent.futures", "yoshifab.sweeps",
-                 "matplotlib", "html", "tempfile"} - theirs:
+                 "matplotlib", "html", "tempfile", "csv"} - theirs:
         assert name not in loaded, name
     assert "wrote " in done.stdout
 

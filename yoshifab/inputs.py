@@ -21,7 +21,6 @@ Limits (what a file may cost before it is refused):
 
 from __future__ import annotations
 
-import csv
 import io
 import math
 import re
@@ -317,6 +316,8 @@ def read_text(path, what: str) -> str:
 
 def read_cases_csv(path) -> list[dict]:
     """Rows of a cases CSV: a header of parameter names, one case a row."""
+    import csv  # (here: a build reads its profile through this module and no CSV, 0.7 ms)
+
     text = read_text(path, "CSV of cases")
     try:
         rows = list(csv.DictReader(io.StringIO(text, newline="")))
@@ -371,6 +372,8 @@ def check_target(where, points) -> np.ndarray:
 
 
 def _target_csv(path: Path) -> np.ndarray:
+    import csv  # (see read_cases_csv)
+
     text = read_text(path, "CSV of points")
     rows = list(csv.reader(io.StringIO(text, newline="")))
     rows = [r for r in rows if any(c.strip() for c in r)]
