@@ -226,12 +226,13 @@ def _tile(p: Params, pat: Pattern) -> dict[str, shapely.Geometry]:
         else:
             facets.append(t)
     walls_full = _snap(walls)
+    walls_holed = walls.difference(hole_union)  # (once: the walls and the top both start from it)
     cover = _snap(shapely.union_all(tris))
     outline = _snap(_outline(p, pat))
     return {
-        "strip": box(0.0, 0.0, C, H), "walls_full": walls_full, "walls": _snap(walls.difference(hole_union)),
+        "strip": box(0.0, 0.0, C, H), "walls_full": walls_full, "walls": _snap(walls_holed),
         "nylon": _snap(shapely.union_all(facets)), "overhang": _snap(shapely.union_all(over)),
-        "cover": cover, "top": _snap(shapely.union(walls.difference(hole_union), cover)),
+        "cover": cover, "top": _snap(shapely.union(walls_holed, cover)),
         "base": _snap(outline.difference(hole_union)), "outline": outline,
     }
 
