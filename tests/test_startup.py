@@ -2,26 +2,33 @@
 plain summary printer against rich's own bytes, the one-command app against the whole one,
 and the labels cut into the shared module mesh against the closed form of what they take."""
 
+import html
 import io
 import os
 import random
 import subprocess
 import sys
+import threading
 
 import numpy as np
 import pytest
 import shapely
+from hypothesis import given, strategies as st
 from typer.testing import CliRunner
 
 from yoshifab import console
 from yoshifab.cli import _app, app
+from yoshifab.export import markup
+from yoshifab.export.stl import cross_rows, row_norms
+from yoshifab.export.threemf import Background
 from yoshifab.params import default_params
 from yoshifab.pipeline import build
 
 
 def test_a_build_to_a_pipe_imports_none_of_what_it_does_not_use(tmp_path):
     """rich (the summary goes to a pipe), numpy.ma (np.unique's first plain call), importlib.resources,
-    concurrent.futures and the sweep machinery are not imported by a one-sheet build."""
+    concurrent.futures, html (export.markup escapes), tempfile (export.write makes its folder), csv and the
+    sweep machinery are not imported by a one-sheet build."""
     env = {k: v for k, v in os.environ.items() if k not in ("FORCE_COLOR", "TTY_COMPATIBLE", "TTY_INTERACTIVE")}
     # (a build ends with os._exit, skipping the teardown: here it is sys.exit, to list the modules after it)
     code = ("import os, sys, runpy; os._exit = sys.exit; sys.argv = ['yoshifab', 'build', '--modules', '2', "
@@ -36,10 +43,43 @@ def test_a_build_to_a_pipe_imports_none_of_what_it_does_not_use(tmp_path):
                             "print(' '.join(sys.modules))"], capture_output=True, text=True, env=env, check=True)
     theirs = set(floor.stdout.split())
     for name in {"rich", "numpy.ma", "importlib.resources", "concurrent.futures", "yoshifab.sweeps",
-                 "matplotlib"} - theirs:
+                 "matplotlib", "html", "tempfile", "csv"} - theirs:
         assert name not in loaded, name
     assert "wrote " in done.stdout
 
+
+
+@given(st.text(alphabet=st.sampled_from("&<>\"'a\u2032 ;#x"), max_size=40) | st.text(max_size=40), st.booleans())
+def test_markup_escapes_as_html_does(text, quote):
+    assert markup.escape(text, quote) == html.escape(text, quote)
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_the_row_cross_products_and_norms_are_numpys_to_the_bit(dtype):
+    """stl.cross_rows and row_norms (the STL's normals, the volume, the degenerate-triangle check) give
+    np.cross's and np.linalg.norm's very floats, on random rows over 16 decades and on a solid's edges."""
+    rng = np.random.default_rng(7)
+    a = (rng.standard_normal((5000, 3)) * 10.0 ** rng.uniform(-8, 8, (5000, 1))).astype(dtype)
+    b = (rng.standard_normal((5000, 3)) * 10.0 ** rng.uniform(-8, 8, (5000, 1))).astype(dtype)
+    s = build(default_params(modules=2), patterns=False).solids["tpu"]
+    tri = s.vertices[s.triangles].astype(dtype)
+    for x, y in ((a, b), (a[:0], b[:0]), (tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])):
+        c = cross_rows(x, y)
+        assert c.dtype == np.cross(x, y).dtype and np.array_equal(c, np.cross(x, y))
+        assert np.array_equal(row_norms(c), np.linalg.norm(c, axis=1, keepdims=True))
+
+
+def test_a_background_call_gives_its_value_or_its_exception_however_often_asked():
+    """threemf.Background (a bare thread, not waited for at its start): result() waits, then gives the
+    value or raises the call's exception, and a second call gives the same at once."""
+    gate = threading.Event()
+    slow = Background(lambda: gate.wait(5) and 42)
+    gate.set()
+    assert slow.result() == 42 and slow.result() == 42
+    failing = Background(lambda: 1 / 0)
+    for _ in range(2):
+        with pytest.raises(ZeroDivisionError):
+            failing.result()
 
 
 def test_a_build_that_skips_the_teardown_says_and_writes_all_it_would(tmp_path):
