@@ -39,7 +39,7 @@ import numpy as np
 
 from ..errors import GeometryError, ParamError
 from ..params import Params
-from . import curves
+from . import curves, facets
 from .documents import FITTED, check_states, describe, inputs
 from .elements import Model, free_dofs, internal
 from .model import DEFAULT_RESOLUTION
@@ -58,6 +58,9 @@ RING_GAP = 0.02
 
 #: The parts the end rings' reactions are let go in when the sample is set on its supports.
 SETTLE_STEPS = 8
+
+#: The folded rhombus's facets bear on each other in the rig (``facets``; docs/mechanics.md).
+FACET_CONTACT = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -180,10 +183,11 @@ def settle(m: Model, u: np.ndarray, centre_state: str = "", steps: int = SETTLE_
 
 
 def rig(p: Params, centre_state: str = "111", load_side: str = "valley", span_mm: float | None = None,
-        resolution: int = DEFAULT_RESOLUTION, annealed: bool = True, wall_contact: bool = False) -> Rig:
+        resolution: int = DEFAULT_RESOLUTION, annealed: bool = True, wall_contact: bool = False,
+        facet_contact: bool = FACET_CONTACT) -> Rig:
     """The 5-module sample with centre ``centre_state`` in the 3-point rig, settled and unloaded
     (``wall_contact``: the crease walls' one-sided stops, ``model.build``; off by default, as for
-    compression).
+    compression; ``facet_contact``: a folded rhombus's two facets bear on each other, ``facets``).
 
     Raises:
         ParamError: a bad state, side or span (shorter than the sample).
@@ -210,6 +214,8 @@ def rig(p: Params, centre_state: str = "111", load_side: str = "valley", span_mm
     new, cap_bars, cap_k, held, tilt = _caps(x, boom, span, radius, float(m.bar_k.max()))  # as the links
     ends = np.concatenate([boom.bottom, boom.top])
     released = np.setdiff1d(m.fixed, (3 * ends[:, None] + np.arange(3)).ravel())
+    if facet_contact:
+        m = facets.with_contact(m, facets.facet_contact(boom, q))
     rigged = dataclasses.replace(m, x0=np.vstack([x, new]), bars=np.vstack([m.bars, cap_bars]),
                                  bar_k=np.concatenate([m.bar_k, cap_k]), fixed=np.union1d(released, held))
     u = np.concatenate([u, np.zeros(3 * len(new))])
@@ -251,7 +257,8 @@ def linear_response(r: Rig) -> dict:
 
 def bending(p: Params, center_state: str = "111", load_side: str = "valley", span_mm: float | None = None,
             deflection_mm: float = 4.0, steps: int = 15, resolution: int = DEFAULT_RESOLUTION,
-            annealed: bool = True, max_steps: int = 400, wall_contact: bool = False) -> dict:
+            annealed: bool = True, max_steps: int = 400, wall_contact: bool = False,
+            facet_contact: bool = FACET_CONTACT) -> dict:
     """The paper's 3-point bending: 5 modules (111, 111, S, 111, 111) simply supported, the ring
     fixture round the centre module pressed on a valley crease or on a vertex (module docstring).
 
@@ -266,6 +273,7 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
         steps, resolution, annealed: the first arc (``arc_length``), the mesh, the prestress.
         max_steps: the most arcs (a 2 pop-out's path takes ~300 to its limit: its arcs stay short).
         wall_contact: the crease walls' one-sided stops (``rig``).
+        facet_contact: a folded rhombus's facets bear on each other (``rig``, ``facets``).
 
     Returns:
         The document: ``load_point_stiffness_N_per_mm`` and ``bending_stiffness_Nmm_per_rad`` (linear,
@@ -275,7 +283,7 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
     if not (isinstance(deflection_mm, (int, float)) and deflection_mm > 0):
         raise ParamError("deflection_mm", f"{deflection_mm!r} must be > 0", "give deflection_mm=3")
     t0 = time.perf_counter()
-    r = rig(p, center_state, load_side, span_mm, resolution, annealed, wall_contact)
+    r = rig(p, center_state, load_side, span_mm, resolution, annealed, wall_contact, facet_contact)
     lin = linear_response(r)
     f = np.zeros(r.model.n_dofs)
     f[r.ring_dofs] = -1.0 / len(r.ring)  # 1 N in all along -x; f . u is then the ring's travel
@@ -293,7 +301,8 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
         "test": "bending",
         "inputs": inputs(dataclasses.replace(p, modules=5), states=["111", "111", centre_state, "111", "111"],
                          center_state=centre_state, load_side=load_side, span_mm=r.span_mm,
-                         deflection_mm=float(deflection_mm), steps=steps, wall_contact=wall_contact),
+                         deflection_mm=float(deflection_mm), steps=steps, wall_contact=wall_contact,
+                         facet_contact=facet_contact),
         "model": {**describe(r.boom, r.annealed),
                   "supports": f"simply supported: rigid caps on the end rings, pinned on the bending axis "
                               f"{r.span_mm:.1f} mm apart (base a pin, top a roller along the chord); "

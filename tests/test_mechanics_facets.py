@@ -1,0 +1,124 @@
+"""The folded rhombus's facets bearing on each other (yoshifab/mechanics/facets.py): which facets, the
+stop's energy, force and tangent against a closed form and central differences, its stiffness from
+the layer stack, and that the unloaded rig does not feel it."""
+
+from __future__ import annotations
+
+import dataclasses
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from yoshifab.mechanics.elements import Model, dihedral, internal, stop_folds
+from yoshifab.mechanics.facets import FacetContact, face_compliance, facet_contact, folded_pairs, with_contact
+from yoshifab.mechanics.model import build
+from yoshifab.params import default_params
+
+
+@lru_cache(maxsize=None)
+def sample(centre: str):
+    p = dataclasses.replace(default_params(), modules=5)
+    return p, build(p, ("111", "111", centre, "111", "111"), 1)
+
+
+def test_only_a_two_popouts_folded_rhombus_is_folded_onto_itself():
+    """The 2 pop-out's odd rhombus (rhombus 2 of 110, the centre module's facets 7 and 8) lies flat on
+    itself node for node; a 111's popped rhombi and a 000's folded ones (not flat) do not."""
+    _, b = sample("110")
+    assert folded_pairs(b).tolist() == [[24 + 7, 24 + 8]]
+    assert folded_pairs(sample("111")[1]).size == 0
+    assert folded_pairs(sample("000")[1]).size == 0
+
+
+def test_the_stops_sit_on_the_folded_diagonal_at_its_built_fold():
+    p, b = sample("110")
+    c = facet_contact(b, p)
+    per = int(b.panel_node.sum()) // len(b.facets)
+    assert c.stops.shape == (2, 2, 4)  # the diagonal's two segments at resolution 1
+    for (ha, hb) in c.stops:
+        wings = {ha[0], ha[3]} | {hb[0], hb[3]}
+        facets = {int(n) // per for n in wings if b.panel_node[n]}
+        assert facets == {31, 32}  # one edge on each facet of the pair
+    # the diagonal is folded flat: its two edges' turns sum to about pi (the strip's eccentric arc)
+    assert np.allclose(c.stop_angle, np.pi, atol=0.1)
+    assert np.allclose(stop_folds(with_contact(b.model, c), b.model.x0), c.stop_angle)
+
+
+def test_the_contact_stiffness_is_the_triangle_pressed_through_one_facets_stack():
+    p, b = sample("110")
+    c = facet_contact(b, p)
+    compliance = p.t3_mm / p.tpu.youngs_modulus_MPa + p.t1_mm / p.nylon.youngs_modulus_MPa + p.t2_mm / p.tpu.youngs_modulus_MPa
+    assert face_compliance(p) == pytest.approx(compliance)
+    x = b.model.x0
+    for (ha, _), k in zip(c.stops, c.stop_k):
+        w, j, kk = (ha[0] if b.panel_node[ha[0]] else ha[3]), ha[1], ha[2]
+        axis = x[kk] - x[j]
+        h = np.linalg.norm(np.cross(x[w] - x[j], axis)) / np.linalg.norm(axis)
+        assert k == pytest.approx(np.linalg.norm(axis) * h**3 / 12 / compliance)
+
+
+def strip_pair(turn: float):
+    """Two unit wings on a strip 1 mm wide (axes along y at x = 0 and x = 1), each edge turned by
+    ``turn`` from flat, and the contact on it at the built fold."""
+    c, s = np.cos(turn), np.sin(turn)
+    x0 = np.array([[-c, 0.5, s], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0],   # wing A, axis A
+                   [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [1.0 + c, 0.5, s]])  # axis B, wing B
+    hinges = np.array([[0, 1, 2, 3], [1, 3, 4, 5]])  # wing A | axis 1-2 | strip; strip | axis 3-4 | wing B
+    bars = np.array([[0, 1], [0, 2], [1, 2], [1, 3], [2, 4], [1, 4], [3, 4], [3, 5], [4, 5]])
+    m = Model(x0, bars, np.zeros(len(bars)), hinges, np.zeros(2), dihedral(x0, hinges), fixed=np.arange(9))
+    theta = dihedral(x0, hinges)
+    sign = np.where(theta < np.pi, -1.0, 1.0)
+    stop = FacetContact(np.zeros((0, 2)), hinges[None], sign[None], np.array([np.sum(sign * (theta - np.pi))]),
+                        np.array([7.0]))
+    return with_contact(m, stop)
+
+
+def test_a_stop_closed_past_its_contact_against_the_closed_form_and_central_differences():
+    m = strip_pair(1.2)
+    e0, f0, K0 = internal(m, np.zeros(m.n_dofs))
+    assert e0 == 0.0 and not f0.any() and not K0.toarray().any()  # stress free at its contact as built
+    # wing B turned on about its axis by 0.1 rad in the sense its edge folds: the fold closes by 0.1
+    for delta, want in ((0.1, 0.5 * 7.0 * 0.1**2), (-0.1, 0.0)):  # closing presses, opening is free
+        u = turned(m, delta)
+        phi = stop_folds(m, m.x0 + u.reshape(-1, 3))[0] - m.stop_angle[0]
+        assert phi == pytest.approx(delta, rel=1e-9)
+        assert internal(m, u)[0] == pytest.approx(want, rel=1e-9, abs=1e-15)
+        assert internal(m, u)[1] @ (turned(m, delta + 1e-7) - u) / 1e-7 == pytest.approx(7.0 * max(delta, 0), rel=1e-5,
+                                                                                         abs=1e-9)  # the moment
+    # pressed and perturbed: force = grad energy, tangent = grad force (central differences)
+    u = turned(m, 0.2) + 1e-3 * np.random.default_rng(3).standard_normal(m.n_dofs)
+    e, f, K = internal(m, u)
+    assert e > 0
+    h = 1e-6
+    fd = np.array([(internal(m, u + h * v)[0] - internal(m, u - h * v)[0]) / (2 * h) for v in np.eye(m.n_dofs)])
+    Kd = np.array([(internal(m, u + h * v)[1] - internal(m, u - h * v)[1]) / (2 * h) for v in np.eye(m.n_dofs)])
+    assert np.allclose(f, fd, atol=1e-6 * np.abs(f).max())
+    assert np.allclose(K.toarray(), Kd, atol=1e-5 * np.abs(Kd).max())
+
+
+def turned(m: Model, delta: float) -> np.ndarray:
+    """The displacement turning ``strip_pair``'s wing B about its axis so that its fold closes by ``delta``."""
+    axis = (m.x0[4] - m.x0[3]) / np.linalg.norm(m.x0[4] - m.x0[3])
+    r = m.x0[5] - m.x0[3]
+    a = m.stop_sign[0, 1] * delta  # a right-hand turn about axis 3-4 grows hinge B's angle
+    rot = r * np.cos(a) + np.cross(axis, r) * np.sin(a) + axis * (axis @ r) * (1 - np.cos(a))
+    u = np.zeros(m.n_dofs)
+    u[15:18] = m.x0[3] + rot - m.x0[5]
+    return u
+
+
+def test_the_unloaded_rig_does_not_feel_the_contact():
+    """The anneal's prestress opens the folded diagonal a little (178.8 deg against 184.0 built): at the
+    settled rig the stops are not pressed, so the rig and its linear figures are those without them."""
+    import importlib
+
+    bending = importlib.import_module("yoshifab.mechanics.bending")
+    p = default_params()
+    a = bending.rig(p, "110", "valley", facet_contact=False)
+    b = bending.rig(p, "110", "valley", facet_contact=True)
+    assert len(b.model.stops) == len(a.model.stops) + 2
+    assert np.array_equal(a.u0, b.u0)
+    assert bending.linear_response(a) == bending.linear_response(b)
+    x = b.model.x0 + b.u0.reshape(-1, 3)
+    assert np.all(stop_folds(b.model, x) < b.model.stop_angle)
