@@ -110,7 +110,8 @@ def turned(m: Model, delta: float) -> np.ndarray:
 
 def test_the_unloaded_rig_does_not_feel_the_contact():
     """The anneal's prestress opens the folded diagonal a little (178.8 deg against 184.0 built): at the
-    settled rig the stops are not pressed, so the rig and its linear figures are those without them."""
+    settled rig the stops are not pressed, so the rig and its linear figures are those without them (to
+    rounding)."""
     import importlib
 
     bending = importlib.import_module("yoshifab.mechanics.bending")
@@ -118,7 +119,8 @@ def test_the_unloaded_rig_does_not_feel_the_contact():
     a = bending.rig(p, "110", "valley", facet_contact=False)
     b = bending.rig(p, "110", "valley", facet_contact=True)
     assert len(b.model.stops) == len(a.model.stops) + 2
-    assert np.array_equal(a.u0, b.u0)
-    assert bending.linear_response(a) == bending.linear_response(b)
+    assert np.allclose(a.u0, b.u0, rtol=0, atol=1e-9)  # to rounding: the stops' zeros change the sums' order
+    la, lb = bending.linear_response(a), bending.linear_response(b)
+    assert lb == pytest.approx(la, rel=1e-9)
     x = b.model.x0 + b.u0.reshape(-1, 3)
     assert np.all(stop_folds(b.model, x) < b.model.stop_angle)
