@@ -35,14 +35,34 @@ def test_the_stops_sit_on_the_folded_diagonal_at_its_built_fold():
     p, b = sample("110")
     c = facet_contact(b, p)
     per = int(b.panel_node.sum()) // len(b.facets)
-    assert c.stops.shape == (2, 2, 4)  # the diagonal's two segments at resolution 1
-    for (ha, hb) in c.stops:
+    assert c.stops.shape == (3, 2, 4)  # the diagonal's two segments at resolution 1, the collapsed vertex
+    for (ha, hb) in c.stops[:2]:
         wings = {ha[0], ha[3]} | {hb[0], hb[3]}
         facets = {int(n) // per for n in wings if b.panel_node[n]}
         assert facets == {31, 32}  # one edge on each facet of the pair
     # the diagonal is folded flat: its two edges' turns sum to about pi (the strip's eccentric arc)
-    assert np.allclose(c.stop_angle, np.pi, atol=0.1)
+    assert np.allclose(c.stop_angle[:2], np.pi, atol=0.1)
+    # the apex planes coincide as built: their angle is 0
+    assert c.stop_angle[2] == pytest.approx(0.0, abs=1e-9)
     assert np.allclose(stop_folds(with_contact(b.model, c), b.model.x0), c.stop_angle)
+
+
+def test_the_apex_stop_is_the_angle_between_the_apex_planes_whatever_its_third_node_does():
+    """B's apex turned about A's base line by 0.05 rad changes the apex stop's fold by 0.05 (a closed
+    form); moving its through-node X anywhere off the planes changes nothing."""
+    p, b = sample("110")
+    c = facet_contact(b, p)
+    m = with_contact(b.model, c)
+    (ia, j, k, X), (_, _, _, ib) = c.stops[2]
+    x = m.x0.copy()
+    axis = (x[k] - x[j]) / np.linalg.norm(x[k] - x[j])
+    r = x[ib] - x[j]
+    for a in (0.05, -0.05):
+        y = x.copy()
+        y[ib] = x[j] + r * np.cos(a) + np.cross(axis, r) * np.sin(a) + axis * (axis @ r) * (1 - np.cos(a))
+        assert abs(stop_folds(m, y)[2] - c.stop_angle[2]) == pytest.approx(0.05, rel=1e-9)
+        y[X] += np.array([0.7, -1.1, 0.4])
+        assert abs(stop_folds(m, y)[2] - c.stop_angle[2]) == pytest.approx(0.05, rel=1e-9)
 
 
 def test_the_contact_stiffness_is_the_triangle_pressed_through_one_facets_stack():
@@ -51,7 +71,7 @@ def test_the_contact_stiffness_is_the_triangle_pressed_through_one_facets_stack(
     compliance = p.t3_mm / p.tpu.youngs_modulus_MPa + p.t1_mm / p.nylon.youngs_modulus_MPa + p.t2_mm / p.tpu.youngs_modulus_MPa
     assert face_compliance(p) == pytest.approx(compliance)
     x = b.model.x0
-    for (ha, _), k in zip(c.stops, c.stop_k):
+    for (ha, _), k in zip(c.stops, c.stop_k):  # each segment's half-facet triangle; the whole facet at the apex
         w, j, kk = (ha[0] if b.panel_node[ha[0]] else ha[3]), ha[1], ha[2]
         axis = x[kk] - x[j]
         h = np.linalg.norm(np.cross(x[w] - x[j], axis)) / np.linalg.norm(axis)
@@ -118,7 +138,7 @@ def test_the_unloaded_rig_does_not_feel_the_contact():
     p = default_params()
     a = bending.rig(p, "110", "valley", facet_contact=False)
     b = bending.rig(p, "110", "valley", facet_contact=True)
-    assert len(b.model.stops) == len(a.model.stops) + 2
+    assert len(b.model.stops) == len(a.model.stops) + 3
     assert np.allclose(a.u0, b.u0, rtol=0, atol=1e-9)  # to rounding: the stops' zeros change the sums' order
     la, lb = bending.linear_response(a), bending.linear_response(b)
     assert lb == pytest.approx(la, rel=1e-9)

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..params import Params
-from .elements import Model, dihedral
+from .elements import Model, dihedral, dihedral_derivatives
 from .floor import triangle_heights
 
 __all__ = ["COINCIDENT_MM", "FacetContact", "face_compliance", "facet_contact", "folded_pairs", "with_contact"]
@@ -80,7 +80,9 @@ def folded_pairs(boom) -> np.ndarray:
 
 def facet_contact(boom, p: Params) -> FacetContact:
     """The contact of every rhombus of ``boom`` (a ``model.Boom`` of design ``p``) folded flat
-    (``folded_pairs``): a stop on each segment of its diagonal's crease strip (the module docstring)."""
+    (``folded_pairs``): a stop on each segment of its diagonal's crease strip, and one at the collapsed
+    vertex, on the angle between the two facets' apex planes about the diagonal (``_apex_stop``; the
+    module docstring)."""
     m = boom.model
     per = int(boom.panel_node.sum()) // len(boom.facets)
     pairs = folded_pairs(boom)
@@ -98,20 +100,61 @@ def facet_contact(boom, p: Params) -> FacetContact:
             for ib in on_b:
                 if len(strip_a & set(hinges[ib].tolist())) == 2:          # the same segment across the strip
                     rows.append((ia, ib))
-    if not rows:
+    stops, sign, built, k = [], [], [], []
+    if rows:
+        ia, ib = np.array(rows).T
+        stops.append(np.stack([hinges[ia], hinges[ib]], axis=1))
+        turn = np.stack([theta[ia], theta[ib]], axis=1) - np.pi
+        sign.append(np.where(turn < 0.0, -1.0, 1.0))                       # the sense each edge folds in
+        tri = hinges[ia][:, :3].copy()
+        tri[:, 0] = wing[ia]
+        h = triangle_heights(m.x0, tri)
+        l = np.linalg.norm(m.x0[hinges[ia, 2]] - m.x0[hinges[ia, 1]], axis=1)
+        k.append(l * h**3 / (12.0 * face_compliance(p)))
+    for a, b in pairs:
+        stop, h, l = _apex_stop(boom, a, b, per)
+        stops.append(stop[None])
+        sign.append(np.ones((1, 2)))
+        k.append(np.array([l * h**3 / (12.0 * face_compliance(p))]))
+    if not stops:
         empty = np.zeros((0,))
         return FacetContact(pairs, np.zeros((0, 2, 4), np.int64), np.zeros((0, 2)), empty, empty)
-    ia, ib = np.array(rows).T
-    stops = np.stack([hinges[ia], hinges[ib]], axis=1)
-    turn = np.stack([theta[ia], theta[ib]], axis=1) - np.pi
-    sign = np.where(turn < 0.0, -1.0, 1.0)                                   # the sense each edge folds in
+    stops, sign = np.concatenate(stops), np.concatenate(sign)
+    if rows:
+        # The apex stops' sense: B's apex passes into A the way the diagonal's folding on moves B's
+        # wing on it (B turning about the diagonal as a whole): the side the strip's fold closes to.
+        _, g, _ = dihedral_derivatives(m.x0, hinges[ib], hessian=False)
+        close = sign[:len(rows), 1, None] * g[:, 9:12]                      # d theta_B / d wing B, oriented
+        for q, (a, b) in enumerate(pairs):
+            ap = stops[len(rows) + q]
+            _, ga, _ = dihedral_derivatives(m.x0, ap, hessian=False)
+            towards = ga[1, 9:12] @ close[np.flatnonzero(facet[wing[ib]] == b)[0]]
+            sign[len(rows) + q] = np.sign(towards) or 1.0
+    turn = dihedral(m.x0, stops.reshape(-1, 4)).reshape(-1, 2) - np.pi
     built = np.sum(sign * turn, axis=1)
-    tri = hinges[ia][:, :3].copy()
-    tri[:, 0] = wing[ia]
-    h = triangle_heights(m.x0, tri)
-    l = np.linalg.norm(m.x0[hinges[ia, 2]] - m.x0[hinges[ia, 1]], axis=1)
-    k = l * h**3 / (12.0 * face_compliance(p))
-    return FacetContact(pairs, stops, sign, built, k)
+    return FacetContact(pairs, stops, sign, built, np.concatenate(k))
+
+
+def _apex_stop(boom, a: int, b: int, per: int):
+    """The collapsed vertex's stop of the pair (a, b): the fold about facet A's base line (the diagonal)
+    from A's apex to B's apex, measured as two hinges through a third node ``X`` well off A's plane
+    (the module's panel node farthest from it): the two turns add to the angle between the two apex
+    planes whatever ``X`` does, and neither comes near 0 or 2 pi, where a dihedral wraps, as one hinge
+    from A's apex to B's (which coincide as built) would. Returns the (2, 4) hinges, A's height and
+    base length."""
+    x = boom.model.x0
+    corners = boom.facets
+    node = lambda f, c: f * per + int(np.argmin(np.linalg.norm(x[f * per:(f + 1) * per] - corners[f, c], axis=1)))  # noqa: E731
+    apex_a, j, kk = node(a, 0), node(a, 1), node(a, 2)
+    apex_b = node(b, 0)
+    n = np.cross(x[j] - x[apex_a], x[kk] - x[apex_a])
+    n /= np.linalg.norm(n)
+    module = (a // 12) * 12
+    others = np.arange(module * per, (module + 12) * per)
+    others = others[(others // per != a) & (others // per != b)]
+    far = int(others[np.argmax(np.abs((x[others] - x[apex_a]) @ n))])
+    h = triangle_heights(x, np.array([[apex_a, j, kk]]))[0]
+    return np.array([[apex_a, j, kk, far], [far, j, kk, apex_b]]), h, float(np.linalg.norm(x[kk] - x[j]))
 
 
 def with_contact(model: Model, contact: FacetContact) -> Model:
