@@ -1,0 +1,57 @@
+"""The folded rhombus's facets bearing on each other (issue 24): does the contact take away the 2 pop-out's
+early limit on a valley? The figures docs/mechanics.md's bending section quotes for the trial.
+
+    python benchmarks/mechanics_facets.py [--soften 1 100 1000] [--sides valley vertex] [--arcs 400]
+
+For the 110 centre, on each side asked for: the arc-length path to 4 mm of ring travel with the facets'
+contact (``bending(..., facet_contact=True)``, ``mechanics/facets.py``), its first limit, snap-throughs and
+where it stopped. ``--soften F`` divides the contact's stiffness by F (the layer stack's full-face figure
+at F = 1): a trial of how the result depends on it, not a model option (the library has no such knob;
+this script scales ``facets.face_compliance`` for the run). CPU seconds per case (``resource.getrusage``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import resource
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from yoshifab.mechanics import facets  # noqa: E402
+from yoshifab.mechanics.bending import bending  # noqa: E402
+from yoshifab.params import default_params  # noqa: E402
+
+
+def cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--soften", type=float, nargs="+", default=[1.0])
+    ap.add_argument("--sides", nargs="+", default=["valley", "vertex"])
+    ap.add_argument("--arcs", type=int, default=400)
+    a = ap.parse_args()
+    p = default_params()
+    full = facets.face_compliance
+    for soften in a.soften:
+        facets.face_compliance = lambda q, s=soften: full(q) * s  # the trial's scaling (module docstring)
+        for side in a.sides:
+            t = cpu()
+            d = bending(p, "110", side, deflection_mm=4.0, max_steps=a.arcs, facet_contact=True)
+            lim = d["first_limit"]
+            snaps = ", ".join(f"{e['load_N']:.2f} N at {e['displacement_mm']:.2f} mm (-{e['drop_N']:.2f} N)"
+                              for e in d["snap_throughs"])
+            print(f"soften {soften:g} {side:6s}: k = {d['load_point_stiffness_N_per_mm']:.2f} N/mm; first limit "
+                  + (f"{lim['load_N']:.2f} N = {lim['moment_Nmm']:.0f} N mm at {math.degrees(lim['angle_rad']):.2f} deg"
+                     if lim else "none")
+                  + f"; snaps [{snaps}]; max {max(d['curve']['load_N']):.2f} N; {d['stopped']}; {cpu() - t:.1f} s CPU")
+    facets.face_compliance = full
+
+
+if __name__ == "__main__":
+    main()
