@@ -126,7 +126,9 @@ def test_bending_two_popout_on_a_vertex_snaps_through():
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="on the valley the model's 2 pop-out reaches a limit at 5.8 N "
                    "(223 N mm, 3.3 deg; a 0.35 N ripple, the 111 module next to the folded rhombus popping "
-                   "in), below the vertex's 11.0 N: the paper's valley curve is close to linear")
+                   "in), below the vertex's 11.0 N: the paper's valley curve is close to linear. The folded "
+                   "facets' contact (facet_contact=True) lifts it to 6.5-7.4 N but does not remove it, and "
+                   "at the layer stack's stiffness the path cannot be followed past its onset (docs)")
 def test_bending_two_popout_on_a_valley_stays_near_linear():
     doc = loadtests.bending(default_params(), "110", "valley", deflection_mm=4.0, max_steps=400)
     assert not doc["snap_throughs"] and doc["first_limit"] is None
