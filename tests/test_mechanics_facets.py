@@ -22,11 +22,13 @@ def sample(centre: str):
     return p, build(p, ("111", "111", centre, "111", "111"), 1)
 
 
-def test_only_a_two_popouts_folded_rhombus_is_folded_onto_itself():
+def test_only_a_rhombus_folded_beside_a_popped_one_is_folded_onto_itself():
     """The 2 pop-out's odd rhombus (rhombus 2 of 110, the centre module's facets 7 and 8) lies flat on
-    itself node for node; a 111's popped rhombi and a 000's folded ones (not flat) do not."""
+    itself node for node, as do a 1 pop-out's folded ones; a 111's popped rhombi and a 000's folded
+    ones (not flat) do not."""
     _, b = sample("110")
     assert folded_pairs(b).tolist() == [[24 + 7, 24 + 8]]
+    assert folded_pairs(sample("011")[1]).tolist() == [[24 + 3, 24 + 4]]  # rhombus 0, the 1 pop-out's too
     assert folded_pairs(sample("111")[1]).size == 0
     assert folded_pairs(sample("000")[1]).size == 0
 

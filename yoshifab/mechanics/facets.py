@@ -1,24 +1,27 @@
-"""The folded rhombus's two facets bear on each other: a one-sided stop on its diagonal (issue 24).
+"""A folded rhombus's two facets bear on each other: one-sided stops on its fold (issue 24).
 
-A rhombus folded flat (a 2 pop-out's odd one, every rhombus of a 000 module) lays its two facets on
-each other: in the kinematic model, whose sheet has no thickness, their mid-planes coincide, node for
-node. In the print each facet is ``t1 + t2 + t3`` thick, so the two lie face to face and bear on each
-other; in the bar-and-hinge model nothing stops one passing through the other (the strip along the
-diagonal folding on past flat, facet B turning through facet A about it). This module gives that
-contact as ``elements.Model``'s stops (a one-sided rotational spring on a fold measured by two hinges):
-on every segment of the folded diagonal's crease strip, the fold of its two edge hinges, each counted
-in the sense it has turned to fold the rhombus, may not close further than the model is built.
+A rhombus folded beside a popped one (a 2 pop-out's odd one, a 1 pop-out's two) is folded flat: in the
+kinematic model, whose sheet has no thickness, its two facets' mid-planes coincide, node for node
+(``folded_pairs``; a 000 module's rhombi are not folded that far, a 111's are popped). In the print each facet is ``t1 + t2 + t3`` thick and the two lie face to face, bearing on
+each other; in the bar-and-hinge model nothing stops one passing through the other. This module gives
+that contact as ``elements.Model``'s stops (a one-sided rotational spring ``k/2 max(0, phi - phi_c)^2``
+on a fold measured by two hinges), so every solver carries it through ``elements.internal``:
 
-Where the contact starts: the model's zero-thickness facets lie on each other as built, so their
-printed faces (each ``(t1 + t2 + t3) / 2`` off the mid-plane) already touch there: the contact fold is
-the built one, which leaves the model stress free as built (the same rule as the walls' stops where a
-state is built folded past their contact). How hard: facet B turning ``dphi`` into facet A presses the
-two facets' faces together over the half-facet triangle the segment carries (base ``l`` on the
-diagonal, height ``h`` to the apex), the TPU of the two faces (``t3`` and ``t2``) in series compressed by
-``r dphi`` at the distance ``r`` from the diagonal: a moment ``E / (t2 + t3) * l h^3 / 12`` per radian
-(the triangle's second moment about its base). The nylon between, thirty times stiffer, is rigid.
+* on every segment of the folded diagonal's crease strip, the fold of its two edge hinges, each counted
+  in the sense it has turned to fold the rhombus: facet B turning on through facet A about the diagonal;
+* at the collapsed vertex (the two apexes, coincident as built), the angle between the two facets' apex
+  planes about the diagonal (``_apex_stop``): with the diagonal's stops alone the apexes still pass each
+  other, the facets folding about their altitudes while the strip's fold is held.
+
+Where the contact starts: the model's facets are their mid-planes, so lying on each other as built is
+where the printed faces (each half the stack off its mid-plane) touch: the contact fold is the built
+one, which also leaves the model stress free as built (the walls' stops' rule where a state is built
+folded past their contact). How hard: a turn ``dphi`` past it presses the faces together by ``r dphi``
+at the distance ``r`` from the diagonal, through the layers between the two mid-planes
+(``face_compliance``: one facet's stack in series), over the triangle the stop carries (base ``l`` on the
+diagonal, height ``h``): ``l h^3 / (12 c)`` per radian, the triangle's second moment about its base (the
+full-face bound: the contact is taken to meet the whole face at once).
 """
-
 from __future__ import annotations
 
 import dataclasses
@@ -31,6 +34,7 @@ from .elements import Model, dihedral, dihedral_derivatives
 from .floor import triangle_heights
 
 __all__ = ["COINCIDENT_MM", "FacetContact", "face_compliance", "facet_contact", "folded_pairs", "with_contact"]
+
 
 def face_compliance(p: Params) -> float:
     """The compliance of two facets pressed face to face, mm^3/N (mm per MPa): from one's mid-plane to
@@ -49,8 +53,9 @@ class FacetContact:
 
     Attributes:
         pairs: (P, 2) int the facets folded onto each other (facet indices of ``Boom.facets``).
-        stops: (S, 2, 4) int each diagonal strip segment's two edge hinges (facet A's, facet B's).
-        stop_sign: (S, 2) +-1, each hinge's turn counted in the sense it folds the rhombus.
+        stops: (S, 2, 4) int the two hinges of each stop: a diagonal strip segment's two edges (facet A's,
+            facet B's), then one apex stop per pair (``_apex_stop``).
+        stop_sign: (S, 2) +-1, each hinge's turn counted in the sense the fold closes.
         stop_angle: (S,) the contact fold: the built one, rad.
         stop_k: (S,) the contact's rotational stiffness, N*mm/rad.
     """
@@ -63,8 +68,9 @@ class FacetContact:
 
 
 def folded_pairs(boom) -> np.ndarray:
-    """(P, 2) the facets of ``boom`` folded onto each other: each rhombus's two facets (``4k + 3 + 2j``
-    and the next... of module ``k``) whose panel nodes coincide (within ``COINCIDENT_MM``)."""
+    """(P, 2) the facets of ``boom`` folded onto each other: the two facets of a rhombus (``12 k + 3 + 2 j``
+    and ``12 k + 4 + 2 j``, rhombus ``j`` of module ``k``) whose panel nodes coincide (within
+    ``COINCIDENT_MM``)."""
     x = boom.model.x0
     per = int(boom.panel_node.sum()) // len(boom.facets)
     out = []
