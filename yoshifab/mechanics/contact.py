@@ -59,6 +59,10 @@ STACK_N_PER_MM = 5000.0
 PULL_N = 1e-7
 REACH_MM = 1e-9
 
+#: ``minimize``'s shift (a fraction of the tangent's diagonal) at or under which the unshifted tangent
+#: is tried again: the shift's floor (1e-6) and the decade above it (the descent's start, 1e-5).
+PLAIN_MU = 1.5e-5
+
 
 @dataclass(frozen=True)
 class FoldedStack:
@@ -191,9 +195,15 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
         _, f, K = _total(model, u, stack, floor)
         g = space.reduce(f)
         res = float(np.linalg.norm(g))
-        fac = space.factorize(K)
         small = res <= tol * max(float(np.linalg.norm(f)), 1e-12) + floor_N(K, extent + float(np.abs(u).max()))
-        stable = fac.lu is not None and not fac.singular and fac.negative == 0
+        # The unshifted tangent is factorized only where it may be positive definite: at a small
+        # residual (the convergence test needs its inertia) or once the shift has decayed to its floor.
+        # While the last iteration needed a shift above that, the tangent is taken as still indefinite
+        # and the shift loop starts at once (its first trial is a decade below the last shift): one
+        # factorization an iteration saved, where they were half the descent's time.
+        plain = small or mu_last <= PLAIN_MU
+        fac = space.factorize(K) if plain else None
+        stable = plain and fac.lu is not None and not fac.singular and fac.negative == 0
         if small and stable:
             return Descent(u, True, it, fac)
         if it == max_iterations:
@@ -411,7 +421,7 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
         first = True
         for _ in range(2 * len(nodes) + 2):
             r = newton_solve(model, space, u_pred, np.zeros(space.size), tol, max_iterations, factor=factor,
-                             extra=extra)
+                             extra=extra, krylov=True)
             iterations += r.iterations
             if not r.converged or r.end_unstable or (floor is not None and not floor.allows(u, r.u, model)):
                 return None

@@ -21,14 +21,14 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import splu
+from scipy.sparse.linalg import LinearOperator, gmres, splu
 
 from ..errors import GeometryError, ParamError
 from .elements import Model, free_dofs, internal
 
 __all__ = [
     "Equilibrium", "Factor", "NewtonResult", "Space", "checked_vector", "equilibrium", "extent_mm",
-    "factorize", "floor_N", "linear_solve", "negative_eigenvalues", "newton_solve", "softest_mode", "stalled",
+    "factorize", "floor_N", "krylov_solve", "linear_solve", "negative_eigenvalues", "newton_solve", "softest_mode", "stalled",
 ]
 
 # A pivot below this fraction of the largest counts as zero: the tangent is singular (a mechanism or
@@ -40,6 +40,12 @@ SINGULAR_PIVOT = 1e-12
 # does worse has the tangent at the current iterate factorized. A looser bound (0.25) let a stiff-and-
 # soft model (the boom's link bars) crawl linearly through 15 cheap iterations where Newton takes 4.
 REUSE_CONTRACTION = 0.1
+
+# ``krylov_solve``'s relative residual (the inexact Newton step's forcing term: the step is a Newton
+# step to this fraction, so Newton's convergence is linear at this rate at worst), and its GMRES steps
+# before it gives up and the tangent is factorized.
+KRYLOV_RTOL = 1e-4
+KRYLOV_STEPS = 20
 
 
 @dataclass(frozen=True)
@@ -292,7 +298,7 @@ def stalled(history: list[float]) -> bool:
 
 def newton_solve(model: Model, space: Space, u_start: np.ndarray, g: np.ndarray, tol: float,
             max_iterations: int, allowed_negative: int = 0, factor: Factor | None = None,
-            line_search: bool = True, extra=None) -> NewtonResult:
+            line_search: bool = True, extra=None, krylov: bool = False) -> NewtonResult:
     """Newton on ``f_int(u) = g`` in ``space`` from ``u_start`` (the other DOFs stay as given).
 
     ``factor`` (a factorized tangent near ``u_start``, e.g. the last converged state's) is used while
@@ -302,6 +308,9 @@ def newton_solve(model: Model, space: Space, u_start: np.ndarray, g: np.ndarray,
     its steps overshoot mostly along the stiff bars, which the next full step puts right, while a
     step cut short also cuts the soft motion that it is there to make. ``extra(u) -> (energy, force,
     tangent)`` adds terms that are not elements (``contact.stack_terms``, the folded stack's contact).
+    ``krylov=True`` takes each step as an inexact Newton step (``krylov_solve``: GMRES on the
+    iterate's tangent, preconditioned by the factor on hand), factorizing afresh only where GMRES
+    does not converge: the plate stroke's steps converge in a third of the assemblies so.
     """
     def total(v):
         e, f, k = internal(model, v)
@@ -330,12 +339,20 @@ def newton_solve(model: Model, space: Space, u_start: np.ndarray, g: np.ndarray,
         history.append(res)
         if it == max_iterations or stalled(history):
             break
-        if use is None or res > REUSE_CONTRACTION * res_prev:
-            use = space.factorize(K)
-            went_indefinite |= use.singular or use.negative > allowed_negative
-            if use.lu is None:
-                break
-        du = space.expand(use.solve(-r))
+        q = None
+        if krylov and use is not None and use.lu is not None:
+            # The factor on hand (the last state's, or an earlier iterate's) preconditions GMRES on
+            # this iterate's own tangent: a Newton step at the price of a few solves, not of a
+            # factorization or of a dozen modified-Newton iterations.
+            q = krylov_solve(space, K, use, -r)
+        if q is None:
+            if use is None or krylov or res > REUSE_CONTRACTION * res_prev:
+                use = space.factorize(K)
+                went_indefinite |= use.singular or use.negative > allowed_negative
+                if use.lu is None:
+                    break
+            q = use.solve(-r)
+        du = space.expand(q)
         if not np.all(np.isfinite(du)):
             break
         res_prev = res
@@ -356,6 +373,26 @@ def newton_solve(model: Model, space: Space, u_start: np.ndarray, g: np.ndarray,
         res_try = float(np.linalg.norm(r_try))
         u, f_int, K, r, res = u_try, f_try, K_try, r_try, res_try
     return NewtonResult(u, False, res, it, None, went_indefinite, False, None, None)
+
+
+def krylov_solve(space: Space, K: sp.csr_array, factor: Factor, rhs: np.ndarray, rtol: float | None = None,
+                 steps: int | None = None) -> np.ndarray | None:
+    """``K q = rhs`` on ``space``'s unknowns by GMRES preconditioned with ``factor`` (of a nearby
+    tangent); None when ``steps`` GMRES steps do not bring the residual under ``rtol |rhs|``
+    (defaults ``KRYLOV_RTOL``, ``KRYLOV_STEPS``).
+
+    The preconditioned operator is the identity plus what the tangent changed since the factor was
+    made, so a few steps solve it; the residual is checked on ``K`` itself, not on GMRES's estimate.
+    """
+    rtol = KRYLOV_RTOL if rtol is None else rtol
+    steps = KRYLOV_STEPS if steps is None else steps
+    n = space.size
+    A = LinearOperator((n, n), matvec=lambda q: space.reduce(K @ space.expand(q)), dtype=float)
+    M = LinearOperator((n, n), matvec=factor.solve, dtype=float)
+    q, _ = gmres(A, rhs, x0=factor.solve(rhs), rtol=rtol, atol=0.0, restart=steps, maxiter=1, M=M)
+    if not np.all(np.isfinite(q)) or np.linalg.norm(A @ q - rhs) > 2.0 * rtol * np.linalg.norm(rhs):
+        return None
+    return q
 
 
 def equilibrium(model: Model, f: np.ndarray, u0: np.ndarray | None = None, tol: float = 1e-10,
