@@ -190,7 +190,7 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
     u = u.copy()
     extent = extent_mm(model)
     e = energy(model, u, stack, floor)
-    mu_last = 1e-5
+    mu_last, decaying = 1e-5, True
     for it in range(max_iterations + 1):
         _, f, K = _total(model, u, stack, floor)
         g = space.reduce(f)
@@ -223,8 +223,10 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
             # A DOF whose own stiffness vanishes (a crushed triangle's) still gets a shift.
             floor_diag = 1e-3 * float(np.abs(diag).mean())
             every = np.arange(len(diag))  # (a COO diagonal: scipy 1.11 has no diags_array)
-            # Start a decade below the last shift that worked: the landscape changes slowly.
-            mu, shifted = max(mu_last * 0.1, 1e-6), None
+            # Start a decade below the last shift that worked (the landscape changes slowly), unless
+            # that decade failed last time too: then at the last shift itself.
+            mu, shifted = max(mu_last * 0.1, 1e-6) if decaying else mu_last, None
+            first = mu
             while mu < 1e3:
                 shift = sp.csr_array((mu * (np.abs(diag) + floor_diag), (every, every)), shape=K.shape)
                 shifted = space.factorize(sp.csr_array(K + shift))
@@ -233,7 +235,7 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
                 mu *= 10.0
             else:
                 break
-            mu_last = mu
+            mu_last, decaying = mu, mu == first
             du = -shifted.solve(g)
         big = float(np.abs(du).max())
         if big > max_move_mm:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import LinearOperator, gmres, splu
+from scipy.sparse.linalg import splu
 
 from ..errors import GeometryError, ParamError
 from .elements import Model, free_dofs, internal
@@ -377,22 +377,46 @@ def newton_solve(model: Model, space: Space, u_start: np.ndarray, g: np.ndarray,
 
 def krylov_solve(space: Space, K: sp.csr_array, factor: Factor, rhs: np.ndarray, rtol: float | None = None,
                  steps: int | None = None) -> np.ndarray | None:
-    """``K q = rhs`` on ``space``'s unknowns by GMRES preconditioned with ``factor`` (of a nearby
+    """``K q = rhs`` on ``space``'s unknowns by GMRES right-preconditioned with ``factor`` (of a nearby
     tangent); None when ``steps`` GMRES steps do not bring the residual under ``rtol |rhs|``
     (defaults ``KRYLOV_RTOL``, ``KRYLOV_STEPS``).
 
-    The preconditioned operator is the identity plus what the tangent changed since the factor was
-    made, so a few steps solve it; the residual is checked on ``K`` itself, not on GMRES's estimate.
+    The preconditioned operator ``K F^-1`` is the identity plus what the tangent changed since the
+    factor was made, so a few steps solve it. Right preconditioning, so the residual GMRES minimizes
+    is the true one, ``K q - rhs`` (not the preconditioned one scipy's ``gmres`` tests).
     """
     rtol = KRYLOV_RTOL if rtol is None else rtol
     steps = KRYLOV_STEPS if steps is None else steps
-    n = space.size
-    A = LinearOperator((n, n), matvec=lambda q: space.reduce(K @ space.expand(q)), dtype=float)
-    M = LinearOperator((n, n), matvec=factor.solve, dtype=float)
-    q, _ = gmres(A, rhs, x0=factor.solve(rhs), rtol=rtol, atol=0.0, restart=steps, maxiter=1, M=M)
-    if not np.all(np.isfinite(q)) or np.linalg.norm(A @ q - rhs) > 2.0 * rtol * np.linalg.norm(rhs):
+    target = rtol * float(np.linalg.norm(rhs))
+    x0 = factor.solve(rhs)
+    r0 = rhs - space.reduce(K @ space.expand(x0))
+    beta = float(np.linalg.norm(r0))
+    if not np.isfinite(beta):
         return None
-    return q
+    if beta <= target:
+        return x0
+    V = np.empty((steps + 1, len(rhs)))
+    Z = np.empty((steps, len(rhs)))
+    H = np.zeros((steps + 1, steps))
+    V[0] = r0 / beta
+    e1 = np.zeros(steps + 1)
+    e1[0] = beta
+    for k in range(steps):
+        Z[k] = factor.solve(V[k])
+        w = space.reduce(K @ space.expand(Z[k]))
+        for i in range(k + 1):              # modified Gram-Schmidt
+            H[i, k] = float(w @ V[i])
+            w = w - H[i, k] * V[i]
+        H[k + 1, k] = float(np.linalg.norm(w))
+        y, *_ = np.linalg.lstsq(H[:k + 2, :k + 1], e1[:k + 2], rcond=None)
+        res = float(np.linalg.norm(H[:k + 2, :k + 1] @ y - e1[:k + 2]))
+        if not np.isfinite(res):
+            return None
+        if res <= target or H[k + 1, k] <= 1e-14 * beta:
+            q = x0 + y @ Z[:k + 1]
+            return q if res <= 2.0 * target else None
+        V[k + 1] = w / H[k + 1, k]
+    return None
 
 
 def equilibrium(model: Model, f: np.ndarray, u0: np.ndarray | None = None, tol: float = 1e-10,
