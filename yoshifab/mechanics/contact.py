@@ -44,7 +44,7 @@ import scipy.sparse as sp
 from ..errors import ParamError
 from .elements import Model, bar_lengths, dihedral, free_dofs, internal
 from .floor import TriangleFloor, floor_terms
-from .newton import Factor, Space, extent_mm, floor_N, newton_solve, softest_mode
+from .newton import Factor, Space, extent_mm, floor_N, krylov_solve, newton_solve, softest_mode
 from .paths import GROWTH
 
 __all__ = ["Descent", "FoldedStack", "Stroke", "energy", "flattest_hinge", "folded_stack", "minimize", "plate_stroke",
@@ -191,24 +191,38 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
     extent = extent_mm(model)
     e = energy(model, u, stack, floor)
     mu_last, decaying = 1e-5, True
+    last_plain = None      # the last unshifted factor, positive definite: the next step's preconditioner
     for it in range(max_iterations + 1):
         _, f, K = _total(model, u, stack, floor)
         g = space.reduce(f)
         res = float(np.linalg.norm(g))
         small = res <= tol * max(float(np.linalg.norm(f)), 1e-12) + floor_N(K, extent + float(np.abs(u).max()))
-        # The unshifted tangent is factorized only where it may be positive definite: at a small
-        # residual (the convergence test needs its inertia) or once the shift has decayed to its floor.
-        # While the last iteration needed a shift above that, the tangent is taken as still indefinite
-        # and the shift loop starts at once (its first trial is a decade below the last shift): one
-        # factorization an iteration saved, where they were half the descent's time.
-        plain = small or mu_last <= PLAIN_MU
-        fac = space.factorize(K) if plain else None
-        stable = plain and fac.lu is not None and not fac.singular and fac.negative == 0
-        if small and stable:
-            return Descent(u, True, it, fac)
+        du, fac, stable = None, None, False
+        if not small and last_plain is not None:
+            # Far from convergence on a tangent that was positive definite a step ago: the Newton step
+            # by GMRES on this tangent, preconditioned by that factor (no factorization), taken if it
+            # still goes down; the inertia is read again where it decides (at a small residual).
+            q = krylov_solve(space, K, last_plain, -g)
+            if q is not None and float(g @ q) < 0.0:
+                du = q
+        if du is None:
+            last_plain = None
+            # The unshifted tangent is factorized only where it may be positive definite: at a small
+            # residual (the convergence test needs its inertia) or once the shift has decayed to its
+            # floor. While the last iteration needed a shift above that, the tangent is taken as still
+            # indefinite and the shift loop starts at once (its first trial a decade below the last
+            # shift): a factorization an iteration saved, where they were half the descent's time.
+            plain = small or mu_last <= PLAIN_MU
+            fac = space.factorize(K) if plain else None
+            stable = plain and fac.lu is not None and not fac.singular and fac.negative == 0
+            if small and stable:
+                return Descent(u, True, it, fac)
         if it == max_iterations:
             break
-        if stable:
+        if du is not None:
+            pass
+        elif stable:
+            last_plain = fac
             du = -fac.solve(g)
         elif small:
             # A saddle: leave it along its negative mode, whichever way is downhill.
