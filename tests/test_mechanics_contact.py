@@ -319,3 +319,40 @@ def test_the_whole_stroke_is_folded_within_3_mm_of_the_measured_last_pop_in(prof
     assert min(doc["curve"]["load_N"]) >= -1e-9
     assert doc["folded_at_mm"] is not None
     assert abs(doc["folded_at_mm"] - last_measured_mm) <= 3.0
+
+
+def test_the_floor_added_into_the_elements_pattern_equals_the_sparse_sum():
+    """``floor_into`` (the floor's tangent bincounted into the elements' CSR slots) against the
+    elements' tangent plus ``floor_terms``' COO tangent, on the boom with every strip triangle pressed
+    and every hinge past a fold limit (both kinds of block placed); and a tangent whose pattern
+    lacks the floor's entries gets the plain sum."""
+    import dataclasses
+
+    import scipy.sparse as sp
+
+    from yoshifab.mechanics.prestress import deploy
+    from yoshifab.params import default_params
+
+    dep = deploy(default_params(), ("111",) * 3)
+    m = dep.boom.model
+    u = dep.u + 1e-3 * np.sin(np.arange(m.n_dofs))
+    base = floor.strip_floor(dep.boom)
+    theta = __import__("yoshifab.mechanics.elements", fromlist=["dihedral"]).dihedral(m.x0 + u.reshape(-1, 3),
+                                                                                       base.hinges)
+    fl = dataclasses.replace(base, floor_mm=2.0 * base.heights_mm(u, m), fold_hi=theta - 0.01, cache={})
+    assert np.all(fl.heights_mm(u, m) < fl.floor_mm) and np.all(fl.fold_overs(u, m) > 0)
+    _, _, K = internal(m, u)
+    e, f, K2 = floor.floor_terms(fl, m, u)
+    want = (K + K2).toarray()
+    for _ in range(2):                               # the slots found, then taken from the cache
+        e1, f1, K1 = floor.floor_into(fl, m, u, K)
+        assert e1 == e and np.array_equal(f1, f)
+        assert np.array_equal(K1.indices, K.indices) and np.array_equal(K1.indptr, K.indptr)
+        assert np.abs(K1.toarray() - want).max() <= 1e-12 * np.abs(want).max()
+    assert fl.cache["slots"] is not None
+    D = sp.csr_array(sp.identity(m.n_dofs))
+    _, _, K3 = floor.floor_into(fl, m, u, D)
+    assert np.abs(K3.toarray() - (D + K2).toarray()).max() <= 1e-12 * np.abs(want).max()
+    # nothing pressed: the tangent handed back is the elements' own
+    e4, f4, K4 = floor.floor_into(base, m, dep.u, K)
+    assert K4 is K and e4 == 0.0 and not f4.any()

@@ -43,7 +43,7 @@ import scipy.sparse as sp
 
 from ..errors import ParamError
 from .elements import Model, bar_lengths, dihedral, free_dofs, internal
-from .floor import TriangleFloor, floor_terms
+from .floor import TriangleFloor, floor_into
 from .newton import Factor, Space, extent_mm, floor_N, krylov_solve, newton_solve, softest_mode
 from .paths import GROWTH
 
@@ -144,22 +144,19 @@ def energy(model: Model, u: np.ndarray, stack: FoldedStack | None = None, floor:
     return e
 
 
-def _extras(model, u, stack, floor):
-    """The contact terms that are not elements (the stack's, the floor's): (energy, force, tangent or
-    None); nothing pressed adds exactly nothing."""
-    e, f, K = 0.0, np.zeros(model.n_dofs), None
-    for terms in ([] if stack is None else [stack_terms(stack, u)]) + ([] if floor is None else
-                                                                        [floor_terms(floor, model, u)]):
-        e2, f2, K2 = terms
-        if K2 is not None:
-            e, f, K = e + e2, f + f2, (K2 if K is None else sp.csr_array(K + K2))
-    return e, f, K
-
-
 def _total(model, u, stack, floor=None):
+    """The total potential's energy, force and tangent at ``u``: the elements', the floor's (added
+    into the elements' own sparsity, ``floor.floor_into``) and the folded stack's; nothing pressed
+    adds exactly nothing."""
     e, f, K = internal(model, u)
-    e2, f2, K2 = _extras(model, u, stack, floor)
-    return e + e2, f + f2, (K if K2 is None else sp.csr_array(K + K2))
+    if floor is not None:
+        e2, f2, K = floor_into(floor, model, u, K)
+        e, f = e + e2, f + f2
+    if stack is not None:
+        e2, f2, K2 = stack_terms(stack, u)
+        if K2 is not None:
+            e, f, K = e + e2, f + f2, sp.csr_array(K + K2)
+    return e, f, K
 
 
 @dataclass(frozen=True)
@@ -405,7 +402,7 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
         raise ParamError("travel_mm", "must be a non-empty list of finite plate positions", "give e.g. [0.1, 0.2]")
     nodes = np.asarray(plate_nodes, dtype=np.int64)
     c = _Contact(model, nodes, model.x0[nodes, 2] + u0[3 * nodes + 2])
-    extra = None if stack is None and floor is None else (lambda v: _extras(model, v, stack, floor))
+    assemble = None if stack is None and floor is None else (lambda v: _total(model, v, stack, floor))
     active = np.ones(len(nodes), dtype=bool)
     u = c.place(u0, active, 0.0)
     _, f, _ = _total(model, u, stack, floor)
@@ -437,7 +434,7 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
         first = True
         for _ in range(2 * len(nodes) + 2):
             r = newton_solve(model, space, u_pred, np.zeros(space.size), tol, max_iterations, factor=factor,
-                             extra=extra, krylov=True)
+                             assemble=assemble, krylov=True)
             iterations += r.iterations
             if not r.converged or r.end_unstable or (floor is not None and not floor.allows(u, r.u, model)):
                 return None

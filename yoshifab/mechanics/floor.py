@@ -17,15 +17,15 @@ anything: an un-pressed state is bit-identical to one without the floor.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 
 from .elements import Model, dihedral, dihedral_derivatives
 
-__all__ = ["GUARD_FRACTION", "TriangleFloor", "floor_terms", "height_derivatives", "height_vectors", "strip_floor",
-           "triangle_heights"]
+__all__ = ["GUARD_FRACTION", "TriangleFloor", "floor_into", "floor_slots", "floor_terms", "height_derivatives",
+           "height_vectors", "strip_floor", "triangle_heights"]
 
 #: A guarded triangle may be pressed into its floor, but a descent or a step that takes it below this
 #: fraction of its floor height is refused (the height's direction, and the hinge's angle, would be
@@ -57,6 +57,8 @@ class TriangleFloor:
     fold_lo: np.ndarray = None
     fold_hi: np.ndarray = None
     fold_k: np.ndarray = None
+    #: ``floor_slots``' cache (the tangent pattern it last placed the floor's entries in, and where).
+    cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self):
         put = object.__setattr__
@@ -191,17 +193,82 @@ def floor_terms(floor: TriangleFloor, model: Model, u: np.ndarray):
     ``k (grad h grad h^T + (h - floor) hess h)``, for the triangles pressed (None when none is, so an
     un-pressed state is bit-identical to one without the floor).
     """
+    n = model.n_dofs
+    e, f, parts = _pressed_terms(floor, model, u)
+    if not parts:
+        return e, f, None
+    rows = np.concatenate([np.repeat(d, d.shape[1], axis=1).ravel() for _, d, _ in parts])
+    cols = np.concatenate([np.tile(d, (1, d.shape[1])).ravel() for _, d, _ in parts])
+    vals = np.concatenate([k.ravel() for _, _, k in parts])
+    return e, f, sp.csr_array(sp.coo_array((vals, (rows, cols)), shape=(n, n)))
+
+
+def floor_into(floor: TriangleFloor, model: Model, u: np.ndarray, K: sp.csr_array):
+    """``floor_terms`` with its tangent added into ``K`` (a canonical CSR tangent whose pattern holds
+    the model's hinges, e.g. ``elements.internal``'s): ``(energy, force, K + the floor's tangent)``.
+
+    Every entry the floor touches (a hinge's 12 x 12 block, a strip triangle's 9 x 9 inside one) is
+    a slot of ``K``'s pattern, found once per pattern (``floor_slots``), so a call is one bincount
+    into ``K``'s data: no COO sort and no sparse sum, and the tangent keeps the single sparsity its
+    factorizations' elimination order was found for. Nothing pressed returns ``K`` itself
+    (bit-identical to no floor); a ``K`` whose pattern lacks an entry gets the sparse sum.
+    """
+    e, f, parts = _pressed_terms(floor, model, u)
+    if not parts:
+        return e, f, K
+    slots = floor_slots(floor, K)
+    if slots is None:
+        _, _, K2 = floor_terms(floor, model, u)
+        return e, f, sp.csr_array(K + K2)
+    where = np.concatenate([slots["hinge" if kind == "fold" else "triangle"][rows].ravel()
+                            for (kind, rows), _, _ in parts])
+    vals = np.concatenate([k.ravel() for _, _, k in parts])
+    data = K.data + np.bincount(where, weights=vals, minlength=len(K.data))
+    return e, f, sp.csr_array((data, K.indices, K.indptr), shape=K.shape)
+
+
+def floor_slots(floor: TriangleFloor, K: sp.csr_array) -> dict | None:
+    """Where each guarded hinge's 12 x 12 and each triangle's 9 x 9 tangent entries sit in ``K``'s
+    data (``{"hinge": (H, 144), "triangle": (T, 81)}``), cached per pattern; None when ``K``'s
+    pattern lacks one of them."""
+    cache = floor.cache
+    if cache.get("pattern") is not None:
+        indptr, indices = cache["pattern"]
+        if np.array_equal(indptr, K.indptr) and np.array_equal(indices, K.indices):
+            return cache["slots"]
+    n = K.shape[0]
+    keys = np.repeat(np.arange(n, dtype=np.int64), np.diff(K.indptr)) * n + K.indices
+    slots = {}
+    for kind, nodes in (("hinge", floor.hinges), ("triangle", floor.triangles)):
+        m = 3 * nodes.shape[1]
+        dofs = (3 * np.asarray(nodes, dtype=np.int64)[:, :, None] + np.arange(3)).reshape(len(nodes), m)
+        want = (np.repeat(dofs, m, axis=1) * n + np.tile(dofs, (1, m))).reshape(len(nodes), m * m)
+        at = np.minimum(np.searchsorted(keys, want), len(keys) - 1)
+        if not np.array_equal(keys[at], want):
+            slots = None
+            break
+        slots[kind] = at
+    cache["pattern"], cache["slots"] = (K.indptr.copy(), K.indices.copy()), slots
+    return slots
+
+
+def _pressed_terms(floor: TriangleFloor, model: Model, u: np.ndarray):
+    """The floor's and the fold limits' energy and force at ``u`` and their tangents' blocks:
+    ``(energy, force, [((kind, rows), dofs (m, d), blocks (m, d, d)), ...])`` for the hinges past
+    their limits (kind "fold", ``rows`` into ``floor.hinges``) and the triangles pressed ("floor",
+    into ``floor.triangles``); no part when nothing is."""
     x = model.x0 + np.asarray(u, float).reshape(-1, 3)
     n = model.n_dofs
-    e, f, K = 0.0, np.zeros(n), None
+    e, f, parts = 0.0, np.zeros(n), []
     if len(floor.hinges):
         over = np.flatnonzero(floor.fold_overs(u, model) > 0.0)
         if over.size:
-            e, f, K = _fold_terms(floor, x, over, n)
+            e, f, dofs, K = _fold_terms(floor, x, over, n)
+            parts.append((("fold", over), dofs, K))
     h = triangle_heights(x, floor.triangles)
     pressed = np.flatnonzero(h < floor.floor_mm)
     if not pressed.size:
-        return e, f, K
+        return e, f, parts
     tri = floor.triangles[pressed]
     h, grad, hess = height_derivatives(x, tri)
     k = floor.k_N_per_mm[pressed]
@@ -209,14 +276,13 @@ def floor_terms(floor: TriangleFloor, model: Model, u: np.ndarray):
     dofs = (3 * tri[:, :, None] + np.arange(3)).reshape(-1, 9)
     f_tri = np.bincount(dofs.ravel(), weights=((k * gap)[:, None] * grad).ravel(), minlength=n)
     K_el = k[:, None, None] * (grad[:, :, None] * grad[:, None, :] + gap[:, None, None] * hess)
-    rows = np.repeat(dofs, 9, axis=1).ravel()
-    cols = np.tile(dofs, (1, 9)).ravel()
-    K_tri = sp.csr_array(sp.coo_array((K_el.ravel(), (rows, cols)), shape=(n, n)))
-    return e + 0.5 * float(k @ gap**2), f + f_tri, (K_tri if K is None else sp.csr_array(K + K_tri))
+    parts.append((("floor", pressed), dofs, K_el))
+    return e + 0.5 * float(k @ gap**2), f + f_tri, parts
 
 
 def _fold_terms(floor: TriangleFloor, x: np.ndarray, over: np.ndarray, n: int):
-    """The fold limits' energy, force and tangent for the hinges ``over`` their limits."""
+    """The fold limits' energy, force, DOFs (m, 12) and tangent blocks (m, 12, 12) for the hinges
+    ``over`` their limits."""
     hin = floor.hinges[over]
     theta, grad, hess = dihedral_derivatives(x, hin)
     hi, lo, k = floor.fold_hi[over], floor.fold_lo[over], floor.fold_k[over]
@@ -225,7 +291,4 @@ def _fold_terms(floor: TriangleFloor, x: np.ndarray, over: np.ndarray, n: int):
     dofs = (3 * hin[:, :, None] + np.arange(3)).reshape(-1, 12)
     f = np.bincount(dofs.ravel(), weights=((k * d)[:, None] * grad).ravel(), minlength=n)
     K = k[:, None, None] * (grad[:, :, None] * grad[:, None, :] + d[:, None, None] * hess)
-    rows = np.repeat(dofs, 12, axis=1).ravel()
-    cols = np.tile(dofs, (1, 12)).ravel()
-    return 0.5 * float(k @ d**2), f, sp.csr_array(sp.coo_array((K.ravel(), (rows, cols)), shape=(n, n)))
-
+    return 0.5 * float(k @ d**2), f, dofs, K

@@ -43,9 +43,10 @@ REUSE_CONTRACTION = 0.1
 
 # ``krylov_solve``'s relative residual (the inexact Newton step's forcing term: the step is a Newton
 # step to this fraction, so Newton's convergence is linear at this rate at worst), and its GMRES steps
-# before it gives up and the tangent is factorized.
+# before it gives up and the tangent is factorized: a step costs a solve with the factor (~0.35 ms on
+# the 3-module boom) and a factorization ~6 ms, so past ~8 steps factorizing is cheaper.
 KRYLOV_RTOL = 1e-4
-KRYLOV_STEPS = 20
+KRYLOV_STEPS = 8
 
 
 @dataclass(frozen=True)
@@ -298,7 +299,7 @@ def stalled(history: list[float]) -> bool:
 
 def newton_solve(model: Model, space: Space, u_start: np.ndarray, g: np.ndarray, tol: float,
             max_iterations: int, allowed_negative: int = 0, factor: Factor | None = None,
-            line_search: bool = True, extra=None, krylov: bool = False) -> NewtonResult:
+            line_search: bool = True, extra=None, krylov: bool = False, assemble=None) -> NewtonResult:
     """Newton on ``f_int(u) = g`` in ``space`` from ``u_start`` (the other DOFs stay as given).
 
     ``factor`` (a factorized tangent near ``u_start``, e.g. the last converged state's) is used while
@@ -307,12 +308,16 @@ def newton_solve(model: Model, space: Space, u_start: np.ndarray, g: np.ndarray,
     prestress relaxation (``prestress.deploy``) converges in a third of the iterations so, because
     its steps overshoot mostly along the stiff bars, which the next full step puts right, while a
     step cut short also cuts the soft motion that it is there to make. ``extra(u) -> (energy, force,
-    tangent)`` adds terms that are not elements (``contact.stack_terms``, the folded stack's contact).
+    tangent)`` adds terms that are not elements (``contact.stack_terms``, the folded stack's contact);
+    ``assemble(u) -> (energy, force, tangent)`` replaces the elements' and ``extra``'s sum altogether
+    (``contact``'s, which adds the floor into the elements' own sparsity).
     ``krylov=True`` takes each step as an inexact Newton step (``krylov_solve``: GMRES on the
     iterate's tangent, preconditioned by the factor on hand), factorizing afresh only where GMRES
     does not converge: the plate stroke's steps converge in a third of the assemblies so.
     """
     def total(v):
+        if assemble is not None:
+            return assemble(v)
         e, f, k = internal(model, v)
         if extra is None:
             return e, f, k
@@ -398,24 +403,30 @@ def krylov_solve(space: Space, K: sp.csr_array, factor: Factor, rhs: np.ndarray,
     V = np.empty((steps + 1, len(rhs)))
     Z = np.empty((steps, len(rhs)))
     H = np.zeros((steps + 1, steps))
+    cs, sn = np.zeros(steps), np.zeros(steps)
+    gam = np.zeros(steps + 1)          # the rotated right-hand side: |gam[k+1]| is the residual
+    gam[0] = beta
     V[0] = r0 / beta
-    e1 = np.zeros(steps + 1)
-    e1[0] = beta
     for k in range(steps):
         Z[k] = factor.solve(V[k])
         w = space.reduce(K @ space.expand(Z[k]))
         for i in range(k + 1):              # modified Gram-Schmidt
             H[i, k] = float(w @ V[i])
             w = w - H[i, k] * V[i]
-        H[k + 1, k] = float(np.linalg.norm(w))
-        y, *_ = np.linalg.lstsq(H[:k + 2, :k + 1], e1[:k + 2], rcond=None)
-        res = float(np.linalg.norm(H[:k + 2, :k + 1] @ y - e1[:k + 2]))
-        if not np.isfinite(res):
+        h_next = float(np.linalg.norm(w))
+        for i in range(k):                  # the earlier Givens rotations on the new column
+            H[i, k], H[i + 1, k] = cs[i] * H[i, k] + sn[i] * H[i + 1, k], -sn[i] * H[i, k] + cs[i] * H[i + 1, k]
+        rho = float(np.hypot(H[k, k], h_next))
+        if not np.isfinite(rho) or rho == 0.0:
             return None
-        if res <= target or H[k + 1, k] <= 1e-14 * beta:
+        cs[k], sn[k] = H[k, k] / rho, h_next / rho
+        H[k, k] = rho
+        gam[k + 1], gam[k] = -sn[k] * gam[k], cs[k] * gam[k]
+        if abs(gam[k + 1]) <= target or h_next <= 1e-14 * beta:
+            y = np.linalg.solve(np.triu(H[:k + 1, :k + 1]), gam[:k + 1])
             q = x0 + y @ Z[:k + 1]
-            return q if res <= 2.0 * target else None
-        V[k + 1] = w / H[k + 1, k]
+            return q if abs(gam[k + 1]) <= 2.0 * target else None
+        V[k + 1] = w / h_next
     return None
 
 
