@@ -356,3 +356,35 @@ def test_the_floor_added_into_the_elements_pattern_equals_the_sparse_sum():
     # nothing pressed: the tangent handed back is the elements' own
     e4, f4, K4 = floor.floor_into(base, m, dep.u, K)
     assert K4 is K and e4 == 0.0 and not f4.any()
+
+
+def test_krylov_solve_is_the_newton_step_on_the_new_tangent():
+    """GMRES preconditioned by a factor of the relaxed boom's tangent solves a moved state's tangent
+    (the plate stroke's inexact Newton step) to its tolerance, on the true residual; with the
+    tangent's own factor it is the direct solve; a preconditioner too far off gives up (None)."""
+    import scipy.sparse as sp
+
+    from yoshifab.mechanics.elements import free_dofs
+    from yoshifab.mechanics.newton import KRYLOV_RTOL, Space, krylov_solve
+    from yoshifab.mechanics.prestress import deploy
+    from yoshifab.params import default_params
+
+    dep = deploy(default_params(), ("111",) * 3)
+    m = dep.boom.model
+    space = Space(m.n_dofs, free_dofs(m))
+    _, _, K0 = internal(m, dep.u)
+    squeeze = np.zeros_like(m.x0)
+    squeeze[:, 2] = -1e-4 * m.x0[:, 2] / m.x0[:, 2].max()      # a plate's kind of move (the link bars'
+    _, _, K1 = internal(m, dep.u + squeeze.ravel())                # prestress makes 1e-4 mm matter)
+    rhs = np.sin(np.arange(space.size) + 1.0)
+    near = space.factorize(K0)
+    direct = space.factorize(K1).solve(rhs)
+    q = krylov_solve(space, K1, near, rhs)
+    A = space.restrict(K1)
+    assert q is not None and np.linalg.norm(A @ q - rhs) <= 2 * KRYLOV_RTOL * np.linalg.norm(rhs)
+    assert np.linalg.norm(A @ near.solve(rhs) - rhs) > 10 * KRYLOV_RTOL * np.linalg.norm(rhs)  # it had work
+    assert np.linalg.norm(q - direct) <= 1e-2 * np.linalg.norm(direct)
+    own = krylov_solve(space, K1, space.factorize(K1), rhs)
+    np.testing.assert_allclose(own, direct, rtol=0, atol=1e-9 * np.abs(direct).max())
+    crude = space.factorize(sp.csr_array(sp.diags_array(np.abs(K1.diagonal()) + 1.0)))
+    assert krylov_solve(space, K1, crude, rhs, steps=2) is None

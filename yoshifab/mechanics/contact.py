@@ -26,7 +26,9 @@ fold until their facets stack. Here:
   followed ends (a snap-back of the boom under a held plate) or turns unstable (a bifurcation): the
   step then minimizes the total potential at the new plate position (Newton on the potential, its
   tangent shifted to positive definite while it is not, an Armijo line search on the energy, and a step
-  along the tangent's negative mode at a saddle), so it lands in the nearest *stable* equilibrium
+  along the tangent's negative mode at a saddle; far from convergence on a tangent positive definite
+  a step ago, the step by GMRES preconditioned with that factor, the inertia read afresh at every
+  small residual), so it lands in the nearest *stable* equilibrium
   downhill, which is what a damped dynamic jump reaches, without integrating the dynamics (the drop's
   path through time is not asked for, only where it lands and the load there).
 * **the strips' floor** (``floor.TriangleFloor``, optional in ``minimize`` and ``plate_stroke``): its

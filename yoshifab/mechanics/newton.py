@@ -5,7 +5,9 @@
   ``Space.factorize``: their tangent gathered from the full one and factorized in an elimination
   order found once per sparsity.
 * ``newton_solve``: Newton with the consistent tangent in a ``Space``, reusing a factor while it
-  contracts the residual fast; ``equilibrium`` is its public face under a fixed load.
+  contracts the residual fast (or, ``krylov=True``, as the preconditioner of ``krylov_solve``'s
+  GMRES on each iterate's own tangent: the plate stroke's steps); ``equilibrium`` is its public face
+  under a fixed load.
 * ``linear_solve``, ``negative_eigenvalues``: one factorization of the tangent.
 
 Stability is read from the tangent on the unknowns by Sylvester's law of inertia: it is factorized as
@@ -28,7 +30,8 @@ from .elements import Model, free_dofs, internal
 
 __all__ = [
     "Equilibrium", "Factor", "NewtonResult", "Space", "checked_vector", "equilibrium", "extent_mm",
-    "factorize", "floor_N", "krylov_solve", "linear_solve", "negative_eigenvalues", "newton_solve", "softest_mode", "stalled",
+    "factorize", "floor_N", "krylov_solve", "linear_solve", "negative_eigenvalues", "newton_solve", "softest_mode",
+    "stalled",
 ]
 
 # A pivot below this fraction of the largest counts as zero: the tangent is singular (a mechanism or
