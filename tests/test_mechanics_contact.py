@@ -319,3 +319,72 @@ def test_the_whole_stroke_is_folded_within_3_mm_of_the_measured_last_pop_in(prof
     assert min(doc["curve"]["load_N"]) >= -1e-9
     assert doc["folded_at_mm"] is not None
     assert abs(doc["folded_at_mm"] - last_measured_mm) <= 3.0
+
+
+def test_the_floor_added_into_the_elements_pattern_equals_the_sparse_sum():
+    """``floor_into`` (the floor's tangent bincounted into the elements' CSR slots) against the
+    elements' tangent plus ``floor_terms``' COO tangent, on the boom with every strip triangle pressed
+    and every hinge past a fold limit (both kinds of block placed); and a tangent whose pattern
+    lacks the floor's entries gets the plain sum."""
+    import dataclasses
+
+    import scipy.sparse as sp
+
+    from yoshifab.mechanics.prestress import deploy
+    from yoshifab.params import default_params
+
+    dep = deploy(default_params(), ("111",) * 3)
+    m = dep.boom.model
+    u = dep.u + 1e-3 * np.sin(np.arange(m.n_dofs))
+    base = floor.strip_floor(dep.boom)
+    theta = __import__("yoshifab.mechanics.elements", fromlist=["dihedral"]).dihedral(m.x0 + u.reshape(-1, 3),
+                                                                                       base.hinges)
+    fl = dataclasses.replace(base, floor_mm=2.0 * base.heights_mm(u, m), fold_hi=theta - 0.01, cache={})
+    assert np.all(fl.heights_mm(u, m) < fl.floor_mm) and np.all(fl.fold_overs(u, m) > 0)
+    _, _, K = internal(m, u)
+    e, f, K2 = floor.floor_terms(fl, m, u)
+    want = (K + K2).toarray()
+    for _ in range(2):                               # the slots found, then taken from the cache
+        e1, f1, K1 = floor.floor_into(fl, m, u, K)
+        assert e1 == e and np.array_equal(f1, f)
+        assert np.array_equal(K1.indices, K.indices) and np.array_equal(K1.indptr, K.indptr)
+        assert np.abs(K1.toarray() - want).max() <= 1e-12 * np.abs(want).max()
+    assert fl.cache["slots"] is not None
+    D = sp.csr_array(sp.identity(m.n_dofs))
+    _, _, K3 = floor.floor_into(fl, m, u, D)
+    assert np.abs(K3.toarray() - (D + K2).toarray()).max() <= 1e-12 * np.abs(want).max()
+    # nothing pressed: the tangent handed back is the elements' own
+    e4, f4, K4 = floor.floor_into(base, m, dep.u, K)
+    assert K4 is K and e4 == 0.0 and not f4.any()
+
+
+def test_krylov_solve_is_the_newton_step_on_the_new_tangent():
+    """GMRES preconditioned by a factor of the relaxed boom's tangent solves a moved state's tangent
+    (the plate stroke's inexact Newton step) to its tolerance, on the true residual; with the
+    tangent's own factor it is the direct solve; a preconditioner too far off gives up (None)."""
+    import scipy.sparse as sp
+
+    from yoshifab.mechanics.elements import free_dofs
+    from yoshifab.mechanics.newton import KRYLOV_RTOL, Space, krylov_solve
+    from yoshifab.mechanics.prestress import deploy
+    from yoshifab.params import default_params
+
+    dep = deploy(default_params(), ("111",) * 3)
+    m = dep.boom.model
+    space = Space(m.n_dofs, free_dofs(m))
+    _, _, K0 = internal(m, dep.u)
+    squeeze = np.zeros_like(m.x0)
+    squeeze[:, 2] = -1e-4 * m.x0[:, 2] / m.x0[:, 2].max()      # a plate's kind of move (the link bars'
+    _, _, K1 = internal(m, dep.u + squeeze.ravel())                # prestress makes 1e-4 mm matter)
+    rhs = np.sin(np.arange(space.size) + 1.0)
+    near = space.factorize(K0)
+    direct = space.factorize(K1).solve(rhs)
+    q = krylov_solve(space, K1, near, rhs)
+    A = space.restrict(K1)
+    assert q is not None and np.linalg.norm(A @ q - rhs) <= 2 * KRYLOV_RTOL * np.linalg.norm(rhs)
+    assert np.linalg.norm(A @ near.solve(rhs) - rhs) > 10 * KRYLOV_RTOL * np.linalg.norm(rhs)  # it had work
+    assert np.linalg.norm(q - direct) <= 1e-2 * np.linalg.norm(direct)
+    own = krylov_solve(space, K1, space.factorize(K1), rhs)
+    np.testing.assert_allclose(own, direct, rtol=0, atol=1e-9 * np.abs(direct).max())
+    crude = space.factorize(sp.csr_array(sp.diags_array(np.abs(K1.diagonal()) + 1.0)))
+    assert krylov_solve(space, K1, crude, rhs, steps=2) is None

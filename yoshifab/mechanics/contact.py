@@ -26,7 +26,9 @@ fold until their facets stack. Here:
   followed ends (a snap-back of the boom under a held plate) or turns unstable (a bifurcation): the
   step then minimizes the total potential at the new plate position (Newton on the potential, its
   tangent shifted to positive definite while it is not, an Armijo line search on the energy, and a step
-  along the tangent's negative mode at a saddle), so it lands in the nearest *stable* equilibrium
+  along the tangent's negative mode at a saddle; far from convergence on a tangent positive definite
+  a step ago, the step by GMRES preconditioned with that factor, the inertia read afresh at every
+  small residual), so it lands in the nearest *stable* equilibrium
   downhill, which is what a damped dynamic jump reaches, without integrating the dynamics (the drop's
   path through time is not asked for, only where it lands and the load there).
 * **the strips' floor** (``floor.TriangleFloor``, optional in ``minimize`` and ``plate_stroke``): its
@@ -43,8 +45,8 @@ import scipy.sparse as sp
 
 from ..errors import ParamError
 from .elements import Model, bar_lengths, dihedral, free_dofs, internal
-from .floor import TriangleFloor, floor_terms
-from .newton import Factor, Space, extent_mm, floor_N, newton_solve, softest_mode
+from .floor import TriangleFloor, floor_into
+from .newton import Factor, Space, extent_mm, floor_N, krylov_solve, newton_solve, softest_mode
 from .paths import GROWTH
 
 __all__ = ["Descent", "FoldedStack", "Stroke", "energy", "flattest_hinge", "folded_stack", "minimize", "plate_stroke",
@@ -58,6 +60,10 @@ STACK_N_PER_MM = 5000.0
 #: height above the plate (mm) at which it has reached it (caught): rounding, not physics.
 PULL_N = 1e-7
 REACH_MM = 1e-9
+
+#: ``minimize``'s shift (a fraction of the tangent's diagonal) at or under which the unshifted tangent
+#: is tried again: the shift's floor (1e-6) and the decade above it (the descent's start, 1e-5).
+PLAIN_MU = 1.5e-5
 
 
 @dataclass(frozen=True)
@@ -140,22 +146,19 @@ def energy(model: Model, u: np.ndarray, stack: FoldedStack | None = None, floor:
     return e
 
 
-def _extras(model, u, stack, floor):
-    """The contact terms that are not elements (the stack's, the floor's): (energy, force, tangent or
-    None); nothing pressed adds exactly nothing."""
-    e, f, K = 0.0, np.zeros(model.n_dofs), None
-    for terms in ([] if stack is None else [stack_terms(stack, u)]) + ([] if floor is None else
-                                                                        [floor_terms(floor, model, u)]):
-        e2, f2, K2 = terms
-        if K2 is not None:
-            e, f, K = e + e2, f + f2, (K2 if K is None else sp.csr_array(K + K2))
-    return e, f, K
-
-
 def _total(model, u, stack, floor=None):
+    """The total potential's energy, force and tangent at ``u``: the elements', the floor's (added
+    into the elements' own sparsity, ``floor.floor_into``) and the folded stack's; nothing pressed
+    adds exactly nothing."""
     e, f, K = internal(model, u)
-    e2, f2, K2 = _extras(model, u, stack, floor)
-    return e + e2, f + f2, (K if K2 is None else sp.csr_array(K + K2))
+    if floor is not None:
+        e2, f2, K = floor_into(floor, model, u, K)
+        e, f = e + e2, f + f2
+    if stack is not None:
+        e2, f2, K2 = stack_terms(stack, u)
+        if K2 is not None:
+            e, f, K = e + e2, f + f2, sp.csr_array(K + K2)
+    return e, f, K
 
 
 @dataclass(frozen=True)
@@ -186,19 +189,39 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
     u = u.copy()
     extent = extent_mm(model)
     e = energy(model, u, stack, floor)
-    mu_last = 1e-5
+    mu_last, decaying = 1e-5, True
+    last_plain = None      # the last unshifted factor, positive definite: the next step's preconditioner
     for it in range(max_iterations + 1):
         _, f, K = _total(model, u, stack, floor)
         g = space.reduce(f)
         res = float(np.linalg.norm(g))
-        fac = space.factorize(K)
         small = res <= tol * max(float(np.linalg.norm(f)), 1e-12) + floor_N(K, extent + float(np.abs(u).max()))
-        stable = fac.lu is not None and not fac.singular and fac.negative == 0
-        if small and stable:
-            return Descent(u, True, it, fac)
+        du, fac, stable = None, None, False
+        if not small and last_plain is not None:
+            # Far from convergence on a tangent that was positive definite a step ago: the Newton step
+            # by GMRES on this tangent, preconditioned by that factor (no factorization), taken if it
+            # still goes down; the inertia is read again where it decides (at a small residual).
+            q = krylov_solve(space, K, last_plain, -g)
+            if q is not None and float(g @ q) < 0.0:
+                du = q
+        if du is None:
+            last_plain = None
+            # The unshifted tangent is factorized only where it may be positive definite: at a small
+            # residual (the convergence test needs its inertia) or once the shift has decayed to its
+            # floor. While the last iteration needed a shift above that, the tangent is taken as still
+            # indefinite and the shift loop starts at once (its first trial a decade below the last
+            # shift): a factorization an iteration saved, where they were half the descent's time.
+            plain = small or mu_last <= PLAIN_MU
+            fac = space.factorize(K) if plain else None
+            stable = plain and fac.lu is not None and not fac.singular and fac.negative == 0
+            if small and stable:
+                return Descent(u, True, it, fac)
         if it == max_iterations:
             break
-        if stable:
+        if du is not None:
+            pass
+        elif stable:
+            last_plain = fac
             du = -fac.solve(g)
         elif small:
             # A saddle: leave it along its negative mode, whichever way is downhill.
@@ -213,8 +236,10 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
             # A DOF whose own stiffness vanishes (a crushed triangle's) still gets a shift.
             floor_diag = 1e-3 * float(np.abs(diag).mean())
             every = np.arange(len(diag))  # (a COO diagonal: scipy 1.11 has no diags_array)
-            # Start a decade below the last shift that worked: the landscape changes slowly.
-            mu, shifted = max(mu_last * 0.1, 1e-6), None
+            # Start a decade below the last shift that worked (the landscape changes slowly), unless
+            # that decade failed last time too: then at the last shift itself.
+            mu, shifted = max(mu_last * 0.1, 1e-6) if decaying else mu_last, None
+            first = mu
             while mu < 1e3:
                 shift = sp.csr_array((mu * (np.abs(diag) + floor_diag), (every, every)), shape=K.shape)
                 shifted = space.factorize(sp.csr_array(K + shift))
@@ -223,7 +248,7 @@ def minimize(model: Model, space: Space, u: np.ndarray, stack: FoldedStack | Non
                 mu *= 10.0
             else:
                 break
-            mu_last = mu
+            mu_last, decaying = mu, mu == first
             du = -shifted.solve(g)
         big = float(np.abs(du).max())
         if big > max_move_mm:
@@ -379,7 +404,7 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
         raise ParamError("travel_mm", "must be a non-empty list of finite plate positions", "give e.g. [0.1, 0.2]")
     nodes = np.asarray(plate_nodes, dtype=np.int64)
     c = _Contact(model, nodes, model.x0[nodes, 2] + u0[3 * nodes + 2])
-    extra = None if stack is None and floor is None else (lambda v: _extras(model, v, stack, floor))
+    assemble = None if stack is None and floor is None else (lambda v: _total(model, v, stack, floor))
     active = np.ones(len(nodes), dtype=bool)
     u = c.place(u0, active, 0.0)
     _, f, _ = _total(model, u, stack, floor)
@@ -411,7 +436,7 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
         first = True
         for _ in range(2 * len(nodes) + 2):
             r = newton_solve(model, space, u_pred, np.zeros(space.size), tol, max_iterations, factor=factor,
-                             extra=extra)
+                             assemble=assemble, krylov=True)
             iterations += r.iterations
             if not r.converged or r.end_unstable or (floor is not None and not floor.allows(u, r.u, model)):
                 return None

@@ -5,7 +5,9 @@
   ``Space.factorize``: their tangent gathered from the full one and factorized in an elimination
   order found once per sparsity.
 * ``newton_solve``: Newton with the consistent tangent in a ``Space``, reusing a factor while it
-  contracts the residual fast; ``equilibrium`` is its public face under a fixed load.
+  contracts the residual fast (or, ``krylov=True``, as the preconditioner of ``krylov_solve``'s
+  GMRES on each iterate's own tangent: the plate stroke's steps); ``equilibrium`` is its public face
+  under a fixed load.
 * ``linear_solve``, ``negative_eigenvalues``: one factorization of the tangent.
 
 Stability is read from the tangent on the unknowns by Sylvester's law of inertia: it is factorized as
@@ -28,7 +30,8 @@ from .elements import Model, free_dofs, internal
 
 __all__ = [
     "Equilibrium", "Factor", "NewtonResult", "Space", "checked_vector", "equilibrium", "extent_mm",
-    "factorize", "floor_N", "linear_solve", "negative_eigenvalues", "newton_solve", "softest_mode", "stalled",
+    "factorize", "floor_N", "krylov_solve", "linear_solve", "negative_eigenvalues", "newton_solve", "softest_mode",
+    "stalled",
 ]
 
 # A pivot below this fraction of the largest counts as zero: the tangent is singular (a mechanism or
@@ -40,6 +43,13 @@ SINGULAR_PIVOT = 1e-12
 # does worse has the tangent at the current iterate factorized. A looser bound (0.25) let a stiff-and-
 # soft model (the boom's link bars) crawl linearly through 15 cheap iterations where Newton takes 4.
 REUSE_CONTRACTION = 0.1
+
+# ``krylov_solve``'s relative residual (the inexact Newton step's forcing term: the step is a Newton
+# step to this fraction, so Newton's convergence is linear at this rate at worst), and its GMRES steps
+# before it gives up and the tangent is factorized: a step costs a solve with the factor (~0.35 ms on
+# the 3-module boom) and a factorization ~6 ms, so past ~8 steps factorizing is cheaper.
+KRYLOV_RTOL = 1e-4
+KRYLOV_STEPS = 8
 
 
 @dataclass(frozen=True)
@@ -292,7 +302,7 @@ def stalled(history: list[float]) -> bool:
 
 def newton_solve(model: Model, space: Space, u_start: np.ndarray, g: np.ndarray, tol: float,
             max_iterations: int, allowed_negative: int = 0, factor: Factor | None = None,
-            line_search: bool = True, extra=None) -> NewtonResult:
+            line_search: bool = True, extra=None, krylov: bool = False, assemble=None) -> NewtonResult:
     """Newton on ``f_int(u) = g`` in ``space`` from ``u_start`` (the other DOFs stay as given).
 
     ``factor`` (a factorized tangent near ``u_start``, e.g. the last converged state's) is used while
@@ -301,9 +311,16 @@ def newton_solve(model: Model, space: Space, u_start: np.ndarray, g: np.ndarray,
     prestress relaxation (``prestress.deploy``) converges in a third of the iterations so, because
     its steps overshoot mostly along the stiff bars, which the next full step puts right, while a
     step cut short also cuts the soft motion that it is there to make. ``extra(u) -> (energy, force,
-    tangent)`` adds terms that are not elements (``contact.stack_terms``, the folded stack's contact).
+    tangent)`` adds terms that are not elements (``contact.stack_terms``, the folded stack's contact);
+    ``assemble(u) -> (energy, force, tangent)`` replaces the elements' and ``extra``'s sum altogether
+    (``contact``'s, which adds the floor into the elements' own sparsity).
+    ``krylov=True`` takes each step as an inexact Newton step (``krylov_solve``: GMRES on the
+    iterate's tangent, preconditioned by the factor on hand), factorizing afresh only where GMRES
+    does not converge: the plate stroke's steps converge in a third of the assemblies so.
     """
     def total(v):
+        if assemble is not None:
+            return assemble(v)
         e, f, k = internal(model, v)
         if extra is None:
             return e, f, k
@@ -330,12 +347,20 @@ def newton_solve(model: Model, space: Space, u_start: np.ndarray, g: np.ndarray,
         history.append(res)
         if it == max_iterations or stalled(history):
             break
-        if use is None or res > REUSE_CONTRACTION * res_prev:
-            use = space.factorize(K)
-            went_indefinite |= use.singular or use.negative > allowed_negative
-            if use.lu is None:
-                break
-        du = space.expand(use.solve(-r))
+        q = None
+        if krylov and use is not None and use.lu is not None:
+            # The factor on hand (the last state's, or an earlier iterate's) preconditions GMRES on
+            # this iterate's own tangent: a Newton step at the price of a few solves, not of a
+            # factorization or of a dozen modified-Newton iterations.
+            q = krylov_solve(space, K, use, -r)
+        if q is None:
+            if use is None or krylov or res > REUSE_CONTRACTION * res_prev:
+                use = space.factorize(K)
+                went_indefinite |= use.singular or use.negative > allowed_negative
+                if use.lu is None:
+                    break
+            q = use.solve(-r)
+        du = space.expand(q)
         if not np.all(np.isfinite(du)):
             break
         res_prev = res
@@ -356,6 +381,56 @@ def newton_solve(model: Model, space: Space, u_start: np.ndarray, g: np.ndarray,
         res_try = float(np.linalg.norm(r_try))
         u, f_int, K, r, res = u_try, f_try, K_try, r_try, res_try
     return NewtonResult(u, False, res, it, None, went_indefinite, False, None, None)
+
+
+def krylov_solve(space: Space, K: sp.csr_array, factor: Factor, rhs: np.ndarray, rtol: float | None = None,
+                 steps: int | None = None) -> np.ndarray | None:
+    """``K q = rhs`` on ``space``'s unknowns by GMRES right-preconditioned with ``factor`` (of a nearby
+    tangent); None when ``steps`` GMRES steps do not bring the residual under ``rtol |rhs|``
+    (defaults ``KRYLOV_RTOL``, ``KRYLOV_STEPS``).
+
+    The preconditioned operator ``K F^-1`` is the identity plus what the tangent changed since the
+    factor was made, so a few steps solve it. Right preconditioning, so the residual GMRES minimizes
+    is the true one, ``K q - rhs`` (not the preconditioned one scipy's ``gmres`` tests).
+    """
+    rtol = KRYLOV_RTOL if rtol is None else rtol
+    steps = KRYLOV_STEPS if steps is None else steps
+    target = rtol * float(np.linalg.norm(rhs))
+    x0 = factor.solve(rhs)
+    r0 = rhs - space.reduce(K @ space.expand(x0))
+    beta = float(np.linalg.norm(r0))
+    if not np.isfinite(beta):
+        return None
+    if beta <= target:
+        return x0
+    V = np.empty((steps + 1, len(rhs)))
+    Z = np.empty((steps, len(rhs)))
+    H = np.zeros((steps + 1, steps))
+    cs, sn = np.zeros(steps), np.zeros(steps)
+    gam = np.zeros(steps + 1)          # the rotated right-hand side: |gam[k+1]| is the residual
+    gam[0] = beta
+    V[0] = r0 / beta
+    for k in range(steps):
+        Z[k] = factor.solve(V[k])
+        w = space.reduce(K @ space.expand(Z[k]))
+        for i in range(k + 1):              # modified Gram-Schmidt
+            H[i, k] = float(w @ V[i])
+            w = w - H[i, k] * V[i]
+        h_next = float(np.linalg.norm(w))
+        for i in range(k):                  # the earlier Givens rotations on the new column
+            H[i, k], H[i + 1, k] = cs[i] * H[i, k] + sn[i] * H[i + 1, k], -sn[i] * H[i, k] + cs[i] * H[i + 1, k]
+        rho = float(np.hypot(H[k, k], h_next))
+        if not np.isfinite(rho) or rho == 0.0:
+            return None
+        cs[k], sn[k] = H[k, k] / rho, h_next / rho
+        H[k, k] = rho
+        gam[k + 1], gam[k] = -sn[k] * gam[k], cs[k] * gam[k]
+        if abs(gam[k + 1]) <= target or h_next <= 1e-14 * beta:
+            y = np.linalg.solve(np.triu(H[:k + 1, :k + 1]), gam[:k + 1])
+            q = x0 + y @ Z[:k + 1]
+            return q if abs(gam[k + 1]) <= 2.0 * target else None
+        V[k + 1] = w / h_next
+    return None
 
 
 def equilibrium(model: Model, f: np.ndarray, u0: np.ndarray | None = None, tol: float = 1e-10,
