@@ -113,6 +113,7 @@ def test_folded_stack_penalty_against_its_closed_form():
     u = np.zeros(9)
     u[5], u[8] = -7.0, -13.0        # module 0: 3 mm tall (1 mm into the stack); module 1: 4 mm (touching)
     np.testing.assert_allclose(st.gaps_mm(u), [-1.0, 0.0])
+    np.testing.assert_allclose(st.heights_mm(u), [3.0, 4.0])
     e, f, K = contact.stack_terms(st, u)
     assert e == pytest.approx(0.5 * 1000.0)
     np.testing.assert_allclose(f[[2, 5, 8]], [1000.0, -1000.0, 0.0])

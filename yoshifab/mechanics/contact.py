@@ -17,11 +17,14 @@ fold until their facets stack. Here:
   friction while they touch; a ring that lifts off keeps its place in the model, an approximation
   that only matters while the load is zero). The bottom ring is held (it never lifts: the load
   presses it down).
-* **the folded stack** (``folded_stack``, ``stack_terms``): a module cannot shorten below its folded
-  height (the kinematic 000 height, 11.03 mm for the default design), the contact of its stacked
-  facets; a penalty on the mean height of each module (between the mean ``z`` of the rings that bound
-  it), a plane-against-ring contact per module. A penalty here because the contact is between two
-  moving rings (no single DOF to prescribe); it acts only once a module is folded.
+* **the folded stack** (``folded_stack``, ``stack_terms``): a module cannot shorten below its
+  stacked height, where its printed layers lie on each other (``stacking.stacked``: the most facets a
+  line along the axis crosses in a folded module, four, times the sheet's ``t3 + t1 + t2``: 4.8 mm
+  for the default design); between its kinematic 000 height (11.03 mm, where rigid facets would lock)
+  and that, the model's own elements carry the folded module. A penalty on the mean height of each
+  module (between the mean ``z`` of the rings that bound it), a plane-against-ring contact per module.
+  A penalty here because the contact is between two moving rings (no single DOF to prescribe); it
+  acts only once a module is pressed that thin.
 * **across a pop-in** (``minimize``): a quasi-static test really jumps where the equilibrium it
   followed ends (a snap-back of the boom under a held plate) or turns unstable (a bifurcation): the
   step then minimizes the total potential at the new plate position (Newton on the potential, its
@@ -67,7 +70,7 @@ class FoldedStack:
     Attributes:
         heights: (M, 3N) sparse rows ``a_k`` with ``a_k . u`` the change of module k's mean height, mm.
         rest_mm: (M,) each module's mean height in the reference state, mm.
-        folded_mm: the folded (stacked) height of a module, mm.
+        folded_mm: the height at which a module's contact engages (its stacked layers), mm.
         k_N_per_mm: the penalty stiffness.
     """
 
@@ -76,13 +79,20 @@ class FoldedStack:
     folded_mm: float
     k_N_per_mm: float = STACK_N_PER_MM
 
+    def heights_mm(self, u: np.ndarray) -> np.ndarray:
+        """(M,) each module's mean height at ``u``, mm."""
+        return self.rest_mm + self.heights @ u
+
     def gaps_mm(self, u: np.ndarray) -> np.ndarray:
-        """(M,) each module's height above its folded height, mm (negative: pressed into the stack)."""
-        return self.rest_mm + self.heights @ u - self.folded_mm
+        """(M,) each module's height above its contact height, mm (negative: pressed into the stack)."""
+        return self.heights_mm(u) - self.folded_mm
 
 
 def folded_stack(boom, folded_mm: float, k_N_per_mm: float = STACK_N_PER_MM) -> FoldedStack:
-    """The folded-stack contact of ``boom`` (a ``model.Boom``), modules folded at ``folded_mm`` each.
+    """The folded-stack contact of ``boom`` (a ``model.Boom``): each module stopped at ``folded_mm``.
+
+    ``compression`` gives it the stacked height (``stacking.stacked``), not the kinematic 000 height:
+    a folded module pressed below its kinematic height is the elements' to carry.
 
     The rings are the base ground nodes, the nodes within a fifth of a module's height of each
     interface between modules (the horizontal creases there and their strip ends), and the top ground

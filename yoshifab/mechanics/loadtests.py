@@ -35,13 +35,16 @@ from .documents import inputs as _inputs
 from .events import path_events
 from .model import DEFAULT_RESOLUTION, build, strip_side
 from .prestress import deploy
+from .stacking import stacked
 
 #: How the compression's plates meet the boom (contact.py), as every compression document says.
 PLATES = ("bottom ring held; the top plate a one-sided contact on the top ring's nodes (active set: "
           "seated at the start, released when a node pulls, caught when it returns; x, y held by "
           "friction), moved down in steps (displacement control of the plate); each pop-in crossed by "
-          "descending the total potential to the nearest stable state; each module stops at its folded "
-          "height (a penalty on its mean height, the stacked facets)")
+          "descending the total potential to the nearest stable state; each module stops at its stacked "
+          "height (a penalty on its mean height where its layers lie on each other: the most facets on "
+          "a line along the axis times t3 + t1 + t2); between its kinematic 000 height and that, the "
+          "elements carry it")
 
 #: Plate travel per step of a compression, mm: fine enough to place the first peak to ~2 %.
 STEP_MM = 0.1
@@ -50,7 +53,7 @@ STEP_MM = 0.1
 #: jump lands within 1/16 of a step of where the equilibrium ended), not by the step itself.
 FINE_MM = 3.0
 STROKE_STEP_MM = 0.5
-#: A module is folded when its height is within this of its folded (stacked) height, mm.
+#: A module is folded when its height is at most this above its kinematic 000 height, mm.
 FOLDED_MM = 0.05
 
 
@@ -93,10 +96,11 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
     Returns:
         The document (see the module docstring), and: ``snap_throughs`` the curve's load drops (by the
         rule the measured curves' pop-ins are counted with, ``curves.drops``), ``jumps`` every jump of
-        the solver, ``last_pop_in_mm``, ``folded_at_mm`` (the travel at which every module is within
-        ``FOLDED_MM`` of its folded height; None if not reached), ``lift_off_mm`` (the travels at which
-        the boom stood clear of the plate), ``module_gaps_mm`` (each module above its folded height
-        at the end); ``stopped`` says why the stroke ended early, if it did.
+        the solver, ``last_pop_in_mm``, ``folded_at_mm`` (the travel at which every module is at most
+        ``FOLDED_MM`` above its kinematic 000 height; None if not reached), ``lift_off_mm`` (the
+        travels at which the boom stood clear of the plate), ``module_gaps_mm`` (each module above
+        its stacked height at the end), ``module_heights_mm`` (each module's height at the end);
+        ``stopped`` says why the stroke ended early, if it did.
     """
     if not (isinstance(stroke_mm, (int, float)) and 0 < stroke_mm <= 1000):
         raise ParamError("stroke_mm", f"{stroke_mm!r} must be > 0 and <= 1000", "give stroke_mm=6 (past the first peak)")
@@ -107,7 +111,8 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
                  wall_contact=wall_contact)
     boom = dep.boom
     folded_mm = build(p, ("000",) * len(states), resolution, strip_links=strip_links).height_mm / len(states)
-    stack = folded_stack(boom, folded_mm)
+    layers = stacked(p)
+    stack = folded_stack(boom, layers.height_mm)
     floor = strip_floor(boom) if triangle_floor else None
     path = plate_stroke(boom.model, boom.top, dep.u, travel, stack=stack, progress=progress, floor=floor)
     d, F = np.asarray(path.displacement_mm, float), np.asarray(path.load_N, float)
@@ -125,7 +130,9 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
     k0 = curves.initial_stiffness(d[:n1], F[:n1], first["load_N"] if first else None)
     pops = curves.drops(d, F)
     gaps = path.stack_gaps_mm
-    stacked = np.flatnonzero(np.all(gaps <= FOLDED_MM, axis=1)) if gaps.size else np.zeros(0, int)
+    heights = gaps + stack.folded_mm
+    # folded: every module at (or pressed below) its kinematic 000 height, its last pop-in behind it
+    folded = np.flatnonzero(np.all(heights <= folded_mm + FOLDED_MM, axis=1)) if gaps.size else np.zeros(0, int)
     lifted = np.flatnonzero(path.contacts == 0)
     stopped = path.stopped
     if path.crushed_hinge is not None:
@@ -136,17 +143,19 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
         "test": "compression",
         "inputs": _inputs(p, states=list(states), stroke_mm=float(stroke_mm), steps=len(travel)),
         "model": {**_describe(boom, dep.annealed), "plates": PLATES,
-                  "folded_height_mm": folded_mm},
+                  "folded_height_mm": folded_mm, "stacked_height_mm": layers.height_mm,
+                  "stacked_layers": layers.layers},
         "fitted": {**FITTED, "value_MPa": p.tpu.youngs_modulus_MPa},
         "initial_stiffness_N_per_mm": k0,
         "first_limit": first,
         "snap_throughs": pops,
         "jumps": [{k: float(v) for k, v in j.items() if k != "step"} for j in path.jumps],
         "last_pop_in_mm": pops[-1]["displacement_mm"] if pops else None,
-        "folded_at_mm": float(d[stacked[0]]) if len(stacked) else None,
+        "folded_at_mm": float(d[folded[0]]) if len(folded) else None,
         "lift_off_mm": [float(d[i]) for i in lifted],
         "curve": {"displacement_mm": d.tolist(), "load_N": F.tolist()},
         "module_gaps_mm": gaps[-1].tolist() if gaps.size else [],
+        "module_heights_mm": heights[-1].tolist() if gaps.size else [],
         "reached_mm": float(d[-1]) if len(d) else 0.0,
         "converged": bool(path.converged),
         "stopped": stopped,
