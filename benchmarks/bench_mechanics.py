@@ -132,8 +132,9 @@ def whole_stroke(out: Path, stroke_mm: float = 70.0) -> None:
               + ", ".join(f"{x['load_N']:.1f} N at {x['displacement_mm']:.2f} mm" for x in pops))
         last = doc["last_pop_in_mm"]
         print(f"  last pop-in {last if last is None else round(last, 2)} mm, folded at "
-              f"{doc['folded_at_mm']} mm (measured last pop-in {last_meas} mm); modules above their folded "
-              f"height at the end: {', '.join(f'{g:.2f}' for g in doc['module_gaps_mm'])} mm")
+              f"{doc['folded_at_mm']} mm (measured last pop-in {last_meas} mm); module heights at the end "
+              f"{', '.join(f'{g:.2f}' for g in doc['module_heights_mm'][-1])} mm (000: "
+              f"{doc['model']['folded_height_mm']:.2f}, stacked: {doc['model']['stacked_height_mm']:.2f})")
         print("  stopped:", doc["stopped"])
         name, title = names[profile]
         measured_top = 0.0
@@ -150,7 +151,7 @@ def whole_stroke(out: Path, stroke_mm: float = 70.0) -> None:
         top = max(measured_top, float(F.max()))
         if doc["folded_at_mm"] is not None:
             ax.axvline(doc["folded_at_mm"], color="#b5352f", ls=":", lw=1.0,
-                       label=f"model folded at {doc['folded_at_mm']:.1f} mm (beyond: the stack's penalty)")
+                       label=f"model folded at {doc['folded_at_mm']:.1f} mm (every module at its 000 height)")
             top = max(measured_top, float(F[d < doc["folded_at_mm"]].max()))
         # past the fold the stack's penalty rises to kN: the scale is the test's, up to the fold
         ax.set_ylim(-2, 1.15 * top)

@@ -304,10 +304,12 @@ def test_a_strip_hinge_folded_past_its_limit_meets_the_penalty_closed_form():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("profile, last_measured_mm", [
-    pytest.param("table2-tpu", 59.7, id="tpu"),
-    pytest.param("table2", 67.9, id="nylon", marks=pytest.mark.xfail(
-        strict=True, reason="folded at 58.6 mm against the measured last pop-in at 67.9 (the stack is the "
-                            "kinematic 000 height; docs/mechanics.md, the whole stroke)")),
+    pytest.param("table2", 67.9, id="nylon"),
+    pytest.param("table2-tpu", 59.7, id="tpu", marks=pytest.mark.xfail(
+        strict=True, reason="not folded: the stroke stops at 59.2 mm with the base module at 22.5 mm and the "
+                            "two others pressed to their stacked height (4.8 mm): the model's folded TPU module "
+                            "gives way at ~20 N, under the model's late pop-in loads of 35-58 N (docs/mechanics.md, "
+                            "the whole stroke)")),
 ])
 def test_the_whole_stroke_is_folded_within_3_mm_of_the_measured_last_pop_in(profile, last_measured_mm):
     """Issue 24's bar for the whole stroke: followed to 70 mm, never a pull, folded within 3 mm of the

@@ -29,3 +29,21 @@ def test_the_stacked_height_is_the_layers_times_the_sheet():
     assert stacking.stacked(make_params(load_profile("table2-tpu"))).height_mm == pytest.approx(4.8)
     thick = stacking.stacked(default_params(t1=1.0, t3=0.5))
     assert thick.height_mm == pytest.approx(4 * (0.5 + 1.0 + 0.2))
+
+
+def test_a_folded_boom_is_pressed_below_its_kinematic_height_by_its_elements():
+    """The compression's stack stops a module at its layers (4.8 mm), not at 11.03: a folded
+    (000,000,000) boom pressed 2 mm shortens by the plate's travel, every module below its
+    kinematic height, none near its stack, and the load is the elements' (a few N/mm, not the
+    penalty's 5000 N/mm a module)."""
+    from yoshifab.mechanics import loadtests
+
+    doc = loadtests.compression(default_params(), states=("000",) * 3, stroke_mm=2.0, steps=8)
+    assert doc["model"]["stacked_height_mm"] == pytest.approx(4.8)
+    start, end = doc["module_heights_mm"][0], doc["module_heights_mm"][-1]
+    assert sum(start) - sum(end) == pytest.approx(2.0, abs=1e-6)
+    kinematic = doc["model"]["folded_height_mm"]
+    assert all(h < kinematic - 0.3 for h in end) and all(h > 4.8 + 3.0 for h in end)
+    assert doc["folded_at_mm"] == 0.0
+    load = doc["curve"]["load_N"][-1]
+    assert 1.0 < load / 2.0 < 20.0

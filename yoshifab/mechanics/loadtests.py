@@ -99,7 +99,8 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
         the solver, ``last_pop_in_mm``, ``folded_at_mm`` (the travel at which every module is at most
         ``FOLDED_MM`` above its kinematic 000 height; None if not reached), ``lift_off_mm`` (the
         travels at which the boom stood clear of the plate), ``module_gaps_mm`` (each module above
-        its stacked height at the end), ``module_heights_mm`` (each module's height at the end);
+        its stacked height at the end), ``module_heights_mm`` (each module's height at every state of
+        the curve, base first);
         ``stopped`` says why the stroke ended early, if it did.
     """
     if not (isinstance(stroke_mm, (int, float)) and 0 < stroke_mm <= 1000):
@@ -155,7 +156,7 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
         "lift_off_mm": [float(d[i]) for i in lifted],
         "curve": {"displacement_mm": d.tolist(), "load_N": F.tolist()},
         "module_gaps_mm": gaps[-1].tolist() if gaps.size else [],
-        "module_heights_mm": heights[-1].tolist() if gaps.size else [],
+        "module_heights_mm": heights.tolist() if gaps.size else [],
         "reached_mm": float(d[-1]) if len(d) else 0.0,
         "converged": bool(path.converged),
         "stopped": stopped,
