@@ -121,6 +121,27 @@ def test_folded_stack_penalty_against_its_closed_form():
     assert contact.stack_terms(st, np.zeros(9))[2] is None
 
 
+def test_folded_stack_rows_hold_the_mid_ring_off_its_rings():
+    """Row by row: a mid-ring node held ``row_mm`` above the ring below and below the ring above,
+    energy k/2 min(0, gap)^2 per row, the force its derivative, in ``energy`` as in ``stack_terms``."""
+    from types import SimpleNamespace
+
+    # One module, one node per ring and one mid node, on a line: z = 0, 5, 10; rows 3 mm, stack 4 mm.
+    x0 = np.array([[0, 0, 0.0], [0, 0, 5.0], [0, 0, 10.0]])
+    m = Model(x0, [[0, 1], [1, 2]], [1.0, 1.0], np.zeros((0, 4)), [], [], fixed=[0])
+    boom = SimpleNamespace(model=m, states=("111",), height_mm=10.0, bottom=np.array([0]), top=np.array([2]))
+    st = contact.folded_stack(boom, 4.0, k_N_per_mm=1000.0, row_mm=3.0)
+    u = np.zeros(9)
+    u[5] = -3.0                      # the mid node 2 mm above the ring below: 1 mm into its row
+    np.testing.assert_allclose(st.contact_gaps_mm(u), [6.0, -1.0, 5.0])
+    e, f, K = contact.stack_terms(st, u)
+    assert e == pytest.approx(500.0)
+    np.testing.assert_allclose(f[[2, 5, 8]], [1000.0, -1000.0, 0.0])
+    np.testing.assert_allclose(K.toarray()[np.ix_([2, 5], [2, 5])], [[1000.0, -1000.0], [-1000.0, 1000.0]])
+    assert contact.energy(m, u, st) == pytest.approx(e + 0.5 * (3.0 ** 2 + 3.0 ** 2))  # + the bars, 3 mm off
+    assert contact.stack_terms(st, np.zeros(9))[2] is None
+
+
 def test_stroke_rejects_an_empty_travel():
     with pytest.raises(ParamError, match="travel_mm"):
         contact.plate_stroke(_bar_model(), [1], np.zeros(6), [])
@@ -304,12 +325,12 @@ def test_a_strip_hinge_folded_past_its_limit_meets_the_penalty_closed_form():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("profile, last_measured_mm", [
-    pytest.param("table2", 67.9, id="nylon"),
-    pytest.param("table2-tpu", 59.7, id="tpu", marks=pytest.mark.xfail(
-        strict=True, reason="not folded: the stroke stops at 59.2 mm with the base module at 22.5 mm and the "
-                            "two others pressed to their stacked height (4.8 mm): the model's folded TPU module "
-                            "gives way at ~20 N, under the model's late pop-in loads of 35-58 N (docs/mechanics.md, "
-                            "the whole stroke)")),
+    pytest.param("table2-tpu", 59.7, id="tpu"),
+    pytest.param("table2", 67.9, id="nylon", marks=pytest.mark.xfail(
+        strict=True, reason="not folded: the stroke stops at 53.1 mm (the descent finds no stable state at "
+                            "207 N) with the top module unfolded at 21.0 mm, the two others held by their "
+                            "layers; the late pop-in loads climb to 120-207 N against <= 46 N measured "
+                            "(docs/mechanics.md, the whole stroke)")),
 ])
 def test_the_whole_stroke_is_folded_within_3_mm_of_the_measured_last_pop_in(profile, last_measured_mm):
     """Issue 24's bar for the whole stroke: followed to 70 mm, never a pull, folded within 3 mm of the

@@ -23,6 +23,7 @@ def test_the_stacked_height_is_the_layers_times_the_sheet():
     kinematic 000 height (11.03 mm, the model's own); the pure-TPU sample has the same sheet."""
     s = stacking.stacked(default_params())
     assert (s.layers, s.layer_mm, s.height_mm) == (4, pytest.approx(1.2), pytest.approx(4.8))
+    assert s.row_mm == pytest.approx(2.4)  # each row piles half: its mid ring 2.4 mm off its ring
     one = build(default_params(modules=1), ("000",))
     assert s.kinematic_mm == pytest.approx(one.height_mm, rel=1e-9)
     assert s.kinematic_mm == pytest.approx(11.026, abs=1e-3)
@@ -39,7 +40,7 @@ def test_a_folded_boom_is_pressed_below_its_kinematic_height_by_its_elements():
     from yoshifab.mechanics import loadtests
 
     doc = loadtests.compression(default_params(), states=("000",) * 3, stroke_mm=2.0, steps=8)
-    assert doc["model"]["stacked_height_mm"] == pytest.approx(4.8)
+    assert doc["model"]["stacked_height_mm"] == pytest.approx(4.8) and doc["model"]["stacked_layers"] == 4
     start, end = doc["module_heights_mm"][0], doc["module_heights_mm"][-1]
     assert sum(start) - sum(end) == pytest.approx(2.0, abs=1e-6)
     kinematic = doc["model"]["folded_height_mm"]

@@ -67,17 +67,29 @@ REACH_MM = 1e-9
 class FoldedStack:
     """The folded-stack contact of a boom: module ``k`` spans rings ``k`` and ``k + 1``.
 
+    Two kinds of contact row, each a one-sided penalty ``k/2 min(0, gap)^2``: a module's mean height
+    at least its stacked height (``folded_mm``), and, row by row, each node of a module's mid ring at
+    least ``row_mm`` (the layers a row piles) above the mean of the ring below it and below the ring
+    above it: a module cannot be pressed flat through itself, its mid vertices passing its rings.
+
     Attributes:
         heights: (M, 3N) sparse rows ``a_k`` with ``a_k . u`` the change of module k's mean height, mm.
         rest_mm: (M,) each module's mean height in the reference state, mm.
         folded_mm: the height at which a module's contact engages (its stacked layers), mm.
         k_N_per_mm: the penalty stiffness.
+        contacts: (R, 3N) every contact row (the M modules' first, then the rows' nodes), or None for
+            the modules' only.
+        contact_rest_mm: (R,) each contact row's value in the reference state, mm.
+        contact_floor_mm: (R,) where each engages, mm.
     """
 
     heights: sp.csr_array
     rest_mm: np.ndarray
     folded_mm: float
     k_N_per_mm: float = STACK_N_PER_MM
+    contacts: sp.csr_array | None = None
+    contact_rest_mm: np.ndarray | None = None
+    contact_floor_mm: np.ndarray | None = None
 
     def heights_mm(self, u: np.ndarray) -> np.ndarray:
         """(M,) each module's mean height at ``u``, mm."""
@@ -87,8 +99,19 @@ class FoldedStack:
         """(M,) each module's height above its contact height, mm (negative: pressed into the stack)."""
         return self.heights_mm(u) - self.folded_mm
 
+    def contact_gaps_mm(self, u: np.ndarray) -> np.ndarray:
+        """(R,) every contact row's gap, mm (negative: pressed): the modules', then the rows' nodes."""
+        if self.contacts is None:
+            return self.gaps_mm(u)
+        return self.contact_rest_mm + self.contacts @ u - self.contact_floor_mm
 
-def folded_stack(boom, folded_mm: float, k_N_per_mm: float = STACK_N_PER_MM) -> FoldedStack:
+    def rows(self) -> sp.csr_array:
+        """(R, 3N) the contact rows whose gaps ``contact_gaps_mm`` gives."""
+        return self.heights if self.contacts is None else self.contacts
+
+
+def folded_stack(boom, folded_mm: float, k_N_per_mm: float = STACK_N_PER_MM,
+                 row_mm: float | None = None) -> FoldedStack:
     """The folded-stack contact of ``boom`` (a ``model.Boom``): each module stopped at ``folded_mm``.
 
     ``compression`` gives it the stacked height (``stacking.stacked``), not the kinematic 000 height:
@@ -96,7 +119,9 @@ def folded_stack(boom, folded_mm: float, k_N_per_mm: float = STACK_N_PER_MM) -> 
 
     The rings are the base ground nodes, the nodes within a fifth of a module's height of each
     interface between modules (the horizontal creases there and their strip ends), and the top ground
-    nodes; a module's height is the difference of its two rings' mean ``z``.
+    nodes; a module's height is the difference of its two rings' mean ``z``. With ``row_mm``, each
+    node within a fifth of a module's height of its middle (the mid vertices, the valley creases and
+    their strips) is held ``row_mm`` above the mean ``z`` of the ring below and below the ring above.
     """
     m = boom.model
     M = len(boom.states)
@@ -114,22 +139,38 @@ def folded_stack(boom, folded_mm: float, k_N_per_mm: float = STACK_N_PER_MM) -> 
         vals += [1.0 / len(hi)] * len(hi) + [-1.0 / len(lo)] * len(lo)
         rest[k] = z[hi].mean() - z[lo].mean()
     A = sp.csr_array((vals, (rows, cols)), shape=(M, m.n_dofs))
-    return FoldedStack(A, rest, float(folded_mm), float(k_N_per_mm))
+    if row_mm is None:
+        return FoldedStack(A, rest, float(folded_mm), float(k_N_per_mm))
+    r, c, v, rest_rows = [], [], [], []
+    for k in range(M):
+        lo, hi = rings[k], rings[k + 1]
+        for j in np.flatnonzero(np.abs(z - (k + 0.5) * H) < 0.2 * H):
+            for ring, sign in ((lo, 1.0), (hi, -1.0)):  # node above the ring below; below the ring above
+                row = M + len(rest_rows)
+                r += [row] * (1 + len(ring))
+                c += [3 * j + 2] + list(3 * ring + 2)
+                v += [sign] + [-sign / len(ring)] * len(ring)
+                rest_rows.append(sign * (z[j] - z[ring].mean()))
+    R = M + len(rest_rows)
+    B = sp.csr_array((v, (r, c)), shape=(R, m.n_dofs))
+    C = sp.csr_array(sp.vstack([A, B[M:]]))
+    floor = np.r_[np.full(M, float(folded_mm)), np.full(len(rest_rows), float(row_mm))]
+    return FoldedStack(A, rest, float(folded_mm), float(k_N_per_mm), C, np.r_[rest, rest_rows], floor)
 
 
 def stack_terms(stack: FoldedStack, u: np.ndarray):
     """The folded stack's penalty at ``u``: ``(energy N mm, force (3N,) N, tangent or None)``.
 
-    Energy ``k/2 min(0, gap)^2`` per module; the tangent is ``k a a^T`` for each module pressed into
-    its stack (None when none is, so the elements' tangent keeps its sparsity).
+    Energy ``k/2 min(0, gap)^2`` per contact row; the tangent is ``k a a^T`` for each row pressed
+    (None when none is, so the elements' tangent keeps its sparsity).
     """
-    g = stack.gaps_mm(u)
+    g = stack.contact_gaps_mm(u)
     pressed = g < 0.0
     n = stack.heights.shape[1]
     if not pressed.any():
         return 0.0, np.zeros(n), None
     k = stack.k_N_per_mm
-    A = stack.heights[pressed]
+    A = stack.rows()[pressed]
     gp = g[pressed]
     f = k * (A.T @ gp)
     K = k * (A.T @ A)
@@ -143,7 +184,7 @@ def energy(model: Model, u: np.ndarray, stack: FoldedStack | None = None, floor:
     if len(model.hinges):
         e += 0.5 * float(model.hinge_k @ (dihedral(x, model.hinges) - model.hinge_rest) ** 2)
     if stack is not None:
-        g = np.minimum(stack.gaps_mm(u), 0.0)
+        g = np.minimum(stack.contact_gaps_mm(u), 0.0)
         e += 0.5 * stack.k_N_per_mm * float(g @ g)
     if floor is not None:
         e += floor.energy(u, model)

@@ -43,8 +43,9 @@ PLATES = ("bottom ring held; the top plate a one-sided contact on the top ring's
           "friction), moved down in steps (displacement control of the plate); each pop-in crossed by "
           "descending the total potential to the nearest stable state; each module stops at its stacked "
           "height (a penalty on its mean height where its layers lie on each other: the most facets on "
-          "a line along the axis times t3 + t1 + t2); between its kinematic 000 height and that, the "
-          "elements carry it")
+          "a line along the axis times t3 + t1 + t2), and each node of its mid ring half that above "
+          "the ring below it and below the ring above; between its kinematic 000 height and that, "
+          "the elements carry it")
 
 #: Plate travel per step of a compression, mm: fine enough to place the first peak to ~2 %.
 STEP_MM = 0.1
@@ -113,7 +114,7 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
     boom = dep.boom
     folded_mm = build(p, ("000",) * len(states), resolution, strip_links=strip_links).height_mm / len(states)
     layers = stacked(p)
-    stack = folded_stack(boom, layers.height_mm)
+    stack = folded_stack(boom, layers.height_mm, row_mm=layers.row_mm)
     floor = strip_floor(boom) if triangle_floor else None
     path = plate_stroke(boom.model, boom.top, dep.u, travel, stack=stack, progress=progress, floor=floor)
     d, F = np.asarray(path.displacement_mm, float), np.asarray(path.load_N, float)

@@ -43,6 +43,12 @@ class Stacked:
     height_mm: float
     kinematic_mm: float
 
+    @property
+    def row_mm(self) -> float:
+        """One row's share, mm: the upper row is the lower's mirror across the mid plane, so each
+        piles half the layers between the mid ring and its own ring."""
+        return 0.5 * self.height_mm
+
 
 @lru_cache(maxsize=64)
 def plan_layers(beta_deg: float, state: str = "000") -> int:
