@@ -22,9 +22,10 @@ fold until their facets stack. Here:
   line along the axis crosses in a folded module, four, times the sheet's ``t3 + t1 + t2``: 4.8 mm
   for the default design); between its kinematic 000 height (11.03 mm, where rigid facets would lock)
   and that, the model's own elements carry the folded module. A penalty on the mean height of each
-  module (between the mean ``z`` of the rings that bound it), a plane-against-ring contact per module.
-  A penalty here because the contact is between two moving rings (no single DOF to prescribe); it
-  acts only once a module is pressed that thin.
+  module (between the mean ``z`` of the rings that bound it), a plane-against-ring contact per module,
+  and row by row on each node of its mid ring, held half the stacked height off each of its rings (on
+  its mean alone a module was pressed through itself). A penalty here because the contact is
+  between moving rings (no single DOF to prescribe); it acts only once a module is pressed that thin.
 * **across a pop-in** (``minimize``): a quasi-static test really jumps where the equilibrium it
   followed ends (a snap-back of the boom under a held plate) or turns unstable (a bifurcation): the
   step then minimizes the total potential at the new plate position (Newton on the potential, its
