@@ -326,11 +326,7 @@ def test_a_strip_hinge_folded_past_its_limit_meets_the_penalty_closed_form():
 @pytest.mark.slow
 @pytest.mark.parametrize("profile, last_measured_mm", [
     pytest.param("table2-tpu", 59.7, id="tpu"),
-    pytest.param("table2", 67.9, id="nylon", marks=pytest.mark.xfail(
-        strict=True, reason="not folded: the stroke stops at 53.1 mm (the descent finds no stable state at "
-                            "207 N) with the top module unfolded at 21.0 mm, the two others held by their "
-                            "layers; the late pop-in loads climb to 120-207 N against <= 46 N measured "
-                            "(docs/mechanics.md, the whole stroke)")),
+    pytest.param("table2", 67.9, id="nylon"),
 ])
 def test_the_whole_stroke_is_folded_within_3_mm_of_the_measured_last_pop_in(profile, last_measured_mm):
     """Issue 24's bar for the whole stroke: followed to 70 mm, never a pull, folded within 3 mm of the
