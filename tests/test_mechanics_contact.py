@@ -406,5 +406,5 @@ def test_krylov_solve_is_the_newton_step_on_the_new_tangent():
     assert np.linalg.norm(q - direct) <= 1e-2 * np.linalg.norm(direct)
     own = krylov_solve(space, K1, space.factorize(K1), rhs)
     np.testing.assert_allclose(own, direct, rtol=0, atol=1e-9 * np.abs(direct).max())
-    crude = space.factorize(sp.csr_array(sp.diags_array(np.abs(K1.diagonal()) + 1.0)))
+    crude = space.factorize(sp.csr_array(sp.diags(np.abs(K1.diagonal()) + 1.0)))  # (scipy 1.11: no diags_array)
     assert krylov_solve(space, K1, crude, rhs, steps=2) is None
