@@ -16,6 +16,8 @@ from scipy.optimize import brentq
 from yoshifab.errors import ParamError
 from yoshifab.mechanics import contact, floor
 from yoshifab.mechanics.elements import Model, internal
+from yoshifab.mechanics.model import build
+from yoshifab.params import default_params
 
 
 def _bar_model(k=40.0, L=10.0):
@@ -99,6 +101,17 @@ def test_truss_with_a_stiff_spring_is_followed_without_a_jump():
     np.testing.assert_allclose(w[free], 2 * h, atol=1e-6)
 
 
+def _ring_facets(z_rings) -> np.ndarray:
+    """Facets (12 a module, as ``model._kinematic_facets`` lists them) whose rings lie level at ``z_rings``."""
+    M = len(z_rings) - 1
+    F = np.zeros((12 * M, 4, 3))
+    tri = np.array([[np.cos(a), np.sin(a), 0.0] for a in 2 * np.pi * np.arange(3) / 3])
+    for k in range(M):
+        F[12 * k:12 * k + 3, 1] = tri + [0, 0, z_rings[k]]
+    F[12 * M - 3:, 2] = tri + [0, 0, z_rings[-1]]
+    return F
+
+
 def test_folded_stack_penalty_against_its_closed_form():
     """Energy k/2 min(0, gap)^2 per module; force and tangent its exact derivatives."""
     from types import SimpleNamespace
@@ -107,7 +120,7 @@ def test_folded_stack_penalty_against_its_closed_form():
     x0 = np.array([[0, 0, 0.0], [0, 0, 10.0], [0, 0, 20.0]])
     m = Model(x0, [[0, 1], [1, 2]], [1.0, 1.0], np.zeros((0, 4)), [], [], fixed=[0, 1, 2])
     boom = SimpleNamespace(model=m, states=("111", "111"), height_mm=20.0, bottom=np.array([0]),
-                           top=np.array([2]))
+                           top=np.array([2]), facets=_ring_facets([0.0, 10.0, 20.0]))
     st = contact.folded_stack(boom, 4.0, k_N_per_mm=1000.0)
     np.testing.assert_allclose(st.rest_mm, [10.0, 10.0])
     u = np.zeros(9)
@@ -129,7 +142,8 @@ def test_folded_stack_rows_hold_the_mid_ring_off_its_rings():
     # One module, one node per ring and one mid node, on a line: z = 0, 5, 10; rows 3 mm, stack 4 mm.
     x0 = np.array([[0, 0, 0.0], [0, 0, 5.0], [0, 0, 10.0]])
     m = Model(x0, [[0, 1], [1, 2]], [1.0, 1.0], np.zeros((0, 4)), [], [], fixed=[0])
-    boom = SimpleNamespace(model=m, states=("111",), height_mm=10.0, bottom=np.array([0]), top=np.array([2]))
+    boom = SimpleNamespace(model=m, states=("111",), height_mm=10.0, bottom=np.array([0]), top=np.array([2]),
+                           facets=_ring_facets([0.0, 10.0]))
     st = contact.folded_stack(boom, 4.0, k_N_per_mm=1000.0, row_mm=3.0)
     u = np.zeros(9)
     u[5] = -3.0                      # the mid node 2 mm above the ring below: 1 mm into its row
@@ -140,6 +154,21 @@ def test_folded_stack_rows_hold_the_mid_ring_off_its_rings():
     np.testing.assert_allclose(K.toarray()[np.ix_([2, 5], [2, 5])], [[1000.0, -1000.0], [-1000.0, 1000.0]])
     assert contact.energy(m, u, st) == pytest.approx(e + 0.5 * (3.0 ** 2 + 3.0 ** 2))  # + the bars, 3 mm off
     assert contact.stack_terms(st, np.zeros(9))[2] is None
+
+
+@pytest.mark.parametrize("states", [("000", "111", "111"), ("111", "000", "100"), ("110", "111", "111")])
+def test_folded_stack_finds_the_rings_of_a_boom_in_mixed_states(states):
+    """Rings found by the kinematic rings' planes, not the mean module height (which found none in
+    a boom with a folded module, and crashed), and no contact row pressed before the plate moves."""
+    boom = build(default_params(), states)
+    st = contact.folded_stack(boom, 4.8, row_mm=2.4)
+    u = np.zeros(boom.model.n_dofs)
+    assert (st.contact_gaps_mm(u) > 0).all()
+    assert len(st.contact_rest_mm) > len(states)          # the middles' rows as well as the modules'
+    # A module on level rings (every module up to it 000 or 111) is its kinematic height tall.
+    level = [k for k in range(len(states)) if all(s in ("000", "111") for s in states[:k + 1])]
+    kin = [build(default_params(), (states[k],) * 3).height_mm / 3 for k in level]
+    np.testing.assert_allclose(st.rest_mm[level], kin, atol=0.6)   # strip ends sit off the rings
 
 
 def test_stroke_rejects_an_empty_travel():

@@ -117,6 +117,23 @@ class FoldedStack:
         return self.heights if self.contacts is None else self.contacts
 
 
+def _ring_planes(boom) -> tuple[np.ndarray, np.ndarray]:
+    """(M+1, 3) centroids and unit normals (up) of the boom's kinematic rings, base first.
+
+    Ring ``k`` is the base ring of module ``k`` (the top ring for ``k = M``): the corners of the
+    facets ``model._kinematic_facets`` lists twelve a module, its first three based on that ring and
+    its last three on the one above. A 1 or 2 pop-out module tilts its top ring, so a ring is a
+    plane, not a height.
+    """
+    F = boom.facets
+    M = len(boom.states)
+    rings = [F[12 * k:12 * k + 3, 1] for k in range(M)] + [F[12 * M - 3:12 * M, 2]]
+    c = np.array([r.mean(axis=0) for r in rings])
+    n = np.array([np.cross(r[1] - r[0], r[2] - r[0]) for r in rings])
+    n *= np.sign(n[:, 2:3]) / np.linalg.norm(n, axis=1, keepdims=True)
+    return c, n
+
+
 def folded_stack(boom, folded_mm: float, k_N_per_mm: float = STACK_N_PER_MM,
                  row_mm: float | None = None) -> FoldedStack:
     """The folded-stack contact of ``boom`` (a ``model.Boom``): each module stopped at ``folded_mm``.
@@ -124,19 +141,35 @@ def folded_stack(boom, folded_mm: float, k_N_per_mm: float = STACK_N_PER_MM,
     ``compression`` gives it the stacked height (``stacking.stacked``), not the kinematic 000 height:
     a folded module pressed below its kinematic height is the elements' to carry.
 
-    The rings are the base ground nodes, the nodes within a fifth of a module's height of each
-    interface between modules (the horizontal creases there and their strip ends), and the top ground
-    nodes; a module's height is the difference of its two rings' mean ``z``. With ``row_mm``, each
-    node within a fifth of a module's height of its middle (the mid vertices, the valley creases and
-    their strips) is held ``row_mm`` above the mean ``z`` of the ring below and below the ring above.
+    The rings are the base ground nodes, the nodes within a fifth of the lower adjacent module's
+    height of each kinematic ring between modules (measured normal to the ring's plane: the
+    horizontal creases there and their strip ends), and the top ground nodes; a module's height is
+    the difference of its two rings' mean ``z``. With ``row_mm``, each node within a fifth of a
+    module's height of its middle plane (the mid vertices, the valley creases and their strips) is
+    held ``row_mm`` above the mean ``z`` of the ring below and below the ring above.
+
+    Raises:
+        ParamError: a ring or a module's middle holds no node (a state the rings cannot be found in).
     """
     m = boom.model
     M = len(boom.states)
-    H = boom.height_mm / M
-    z = m.x0[:, 2]
+    x = m.x0
+    z = x[:, 2]
+    c, n = _ring_planes(boom)
+    H = np.linalg.norm(np.diff(c, axis=0), axis=1)                     # (M,) each module's height
+    near = lambda p0, normal, h: np.flatnonzero(np.abs((x - p0) @ normal) < 0.2 * h)  # noqa: E731
     rings = [np.asarray(boom.bottom)]
-    rings += [np.flatnonzero(np.abs(z - k * H) < 0.2 * H) for k in range(1, M)]
+    rings += [near(c[k], n[k], min(H[k - 1], H[k])) for k in range(1, M)]
     rings.append(np.asarray(boom.top))
+    middles = [near((c[k] + c[k + 1]) / 2, (n[k] + n[k + 1]) / np.linalg.norm(n[k] + n[k + 1]), H[k])
+               for k in range(M)]
+    wanted = [*((f"ring {k}", r) for k, r in enumerate(rings))]
+    if row_mm is not None:
+        wanted += [(f"the middle of module {k}", r) for k, r in enumerate(middles)]
+    for k, nodes in wanted:
+        if len(nodes) == 0:
+            raise ParamError("states", f"{','.join(boom.states)}: no node of the model lies at {k}",
+                             "compress a boom whose modules stand on level rings (000 and 111 in any order)")
     rows, cols, vals = [], [], []
     rest = np.empty(M)
     for k in range(M):
@@ -148,18 +181,25 @@ def folded_stack(boom, folded_mm: float, k_N_per_mm: float = STACK_N_PER_MM,
     A = sp.csr_array((vals, (rows, cols)), shape=(M, m.n_dofs))
     if row_mm is None:
         return FoldedStack(A, rest, float(folded_mm), float(k_N_per_mm))
-    r, c, v, rest_rows = [], [], [], []
+    r, c_, v, rest_rows = [], [], [], []
     for k in range(M):
-        lo, hi = rings[k], rings[k + 1]
-        for j in np.flatnonzero(np.abs(z - (k + 0.5) * H) < 0.2 * H):
-            for ring, sign in ((lo, 1.0), (hi, -1.0)):  # node above the ring below; below the ring above
+        sides = ((rings[k], n[k], 1.0), (rings[k + 1], n[k + 1], -1.0))  # above the ring below; below the one above
+        for j in middles[k]:
+            for ring, normal, sign in sides:
+                # Normal to the ring's plane (along z when it is level); a node that starts nearer
+                # the ring than a row's height is not a layer resting on it (in a tilted module's
+                # middle) and gets no row.
+                gap = sign * float(x[j] @ normal - (x[ring] @ normal).mean())
+                if gap <= row_mm:
+                    continue
+                axes = np.flatnonzero(normal != 0.0)
                 row = M + len(rest_rows)
-                r += [row] * (1 + len(ring))
-                c += [3 * j + 2] + list(3 * ring + 2)
-                v += [sign] + [-sign / len(ring)] * len(ring)
-                rest_rows.append(sign * (z[j] - z[ring].mean()))
+                r += [row] * (len(axes) * (1 + len(ring)))
+                c_ += [3 * j + a for a in axes] + [3 * i + a for i in ring for a in axes]
+                v += [sign * normal[a] for a in axes] + [-sign * normal[a] / len(ring) for i in ring for a in axes]
+                rest_rows.append(gap)
     R = M + len(rest_rows)
-    B = sp.csr_array((v, (r, c)), shape=(R, m.n_dofs))
+    B = sp.csr_array((v, (r, c_)), shape=(R, m.n_dofs))
     C = sp.csr_array(sp.vstack([A, B[M:]]))
     floor = np.r_[np.full(M, float(folded_mm)), np.full(len(rest_rows), float(row_mm))]
     return FoldedStack(A, rest, float(folded_mm), float(k_N_per_mm), C, np.r_[rest, rest_rows], floor)

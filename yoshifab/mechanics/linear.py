@@ -155,6 +155,10 @@ def _group_matrices(boom, d1: float, d2: float) -> tuple[list, list, dict, dict]
                  "strip_horizontal": stack.crease_bending(d2), "web": 1.0, "link": 1.0}
     kb, kh = [], []
     cap = np.arange(len(boom.model.bars), len(m.bars))
+    # The groups are bars and hinges only: a model's stops and membranes (none in the default build)
+    # would otherwise be counted once in every group's part.
+    m = dataclasses.replace(m, stops=None, stop_sign=None, stop_angle=None, stop_k=None, webs=None,
+                            web_pairs=None, web_q=None)
     for g in GROUPS:
         bi, hi = boom.groups[g]
         if g == "link":
