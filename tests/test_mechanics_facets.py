@@ -67,17 +67,38 @@ def test_the_apex_stop_is_the_angle_between_the_apex_planes_whatever_its_third_n
         assert abs(stop_folds(m, y)[2] - c.stop_angle[2]) == pytest.approx(0.05, rel=1e-9)
 
 
-def test_the_contact_stiffness_is_the_triangle_pressed_through_one_facets_stack():
+def test_the_faces_that_meet_are_the_covers_pressed_through_twice_the_stack_above_the_neutral_plane():
+    """All TPU, the neutral plane is the stack's middle: the two outer halves are one facet's whole
+    stack, ``t / E``; with nylon, between twice the cover (the nylon rigid) and twice the cover and the
+    whole body."""
+    from yoshifab.params import load_profile, make_params
+
+    q = make_params(load_profile("table2-tpu"))
+    t = q.t1_mm + q.t2_mm + q.t3_mm
+    assert face_compliance(q) == pytest.approx(t / q.tpu.youngs_modulus_MPa, rel=1e-12)
+    p = default_params()
+    lo = 2 * p.t2_mm / p.tpu.youngs_modulus_MPa
+    assert lo < face_compliance(p) < lo + 2 * p.t1_mm / p.nylon.youngs_modulus_MPa
+
+
+def test_a_rigid_turn_of_the_facet_meets_the_full_face_once():
+    """The diagonal's segments carry the facet's triangles about the diagonal and the apex stop the
+    whole facet, each half the full-face bound, so a rigid turn, which closes both, meets
+    ``L h^3 / (12 c)`` once, not twice."""
     p, b = sample("110")
     c = facet_contact(b, p)
-    compliance = p.t3_mm / p.tpu.youngs_modulus_MPa + p.t1_mm / p.nylon.youngs_modulus_MPa + p.t2_mm / p.tpu.youngs_modulus_MPa
-    assert face_compliance(p) == pytest.approx(compliance)
     x = b.model.x0
-    for (ha, _), k in zip(c.stops, c.stop_k):  # each segment's half-facet triangle; the whole facet at the apex
-        w, j, kk = (ha[0] if b.panel_node[ha[0]] else ha[3]), ha[1], ha[2]
-        axis = x[kk] - x[j]
-        h = np.linalg.norm(np.cross(x[w] - x[j], axis)) / np.linalg.norm(axis)
-        assert k == pytest.approx(np.linalg.norm(axis) * h**3 / 12 / compliance)
+    (apex, j, kk, _), _ = c.stops[2]
+    L = np.linalg.norm(x[kk] - x[j])
+    h = np.linalg.norm(np.cross(x[apex] - x[j], x[kk] - x[j])) / L
+    # (the segments' triangles are the facet's two halves as meshed, their bases the strip edge's: to 0.1 %)
+    assert c.stop_k.sum() == pytest.approx(L * h**3 / 12 / face_compliance(p), rel=2e-3)
+    assert c.stop_k[:2].sum() == pytest.approx(c.stop_k[2], rel=2e-3)   # half each
+    for (ha, _), k in zip(c.stops[:2], c.stop_k[:2]):  # each segment: its half-facet triangle, halved
+        w, jj, kk_ = (ha[0] if b.panel_node[ha[0]] else ha[3]), ha[1], ha[2]
+        axis = x[kk_] - x[jj]
+        hs = np.linalg.norm(np.cross(x[w] - x[jj], axis)) / np.linalg.norm(axis)
+        assert k == pytest.approx(np.linalg.norm(axis) * hs**3 / 24 / face_compliance(p))
 
 
 def strip_pair(turn: float):

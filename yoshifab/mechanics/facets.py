@@ -18,9 +18,11 @@ where the printed faces (each half the stack off its mid-plane) touch: the conta
 one, which also leaves the model stress free as built (the walls' stops' rule where a state is built
 folded past their contact). How hard: a turn ``dphi`` past it presses the faces together by ``r dphi``
 at the distance ``r`` from the diagonal, through the layers between the two mid-planes
-(``face_compliance``: one facet's stack in series), over the triangle the stop carries (base ``l`` on the
-diagonal, height ``h``): ``l h^3 / (12 c)`` per radian, the triangle's second moment about its base (the
-full-face bound: the contact is taken to meet the whole face at once).
+(``face_compliance``: the faces that meet are the outer ones, so twice the layers from a facet's neutral
+plane out to its cover), over the facet (base ``L`` on the diagonal, height ``h``): ``L h^3 / (12 c)``
+per radian, its second moment about its base (the full-face bound: the contact is taken to meet the
+whole face at once). B turned rigidly about the diagonal presses the diagonal's stops and the apex stop
+together, so each family carries half of it: a segment ``l h^3 / (24 c)``, the apex ``L h^3 / (24 c)``.
 """
 from __future__ import annotations
 
@@ -32,15 +34,24 @@ import numpy as np
 from ..params import Params
 from .elements import Model, dihedral, dihedral_derivatives
 from .floor import triangle_heights
+from .stack import layer_stack
 
 __all__ = ["COINCIDENT_MM", "FacetContact", "face_compliance", "facet_contact", "folded_pairs", "with_contact"]
 
 
 def face_compliance(p: Params) -> float:
-    """The compliance of two facets pressed face to face, mm^3/N (mm per MPa): from one's mid-plane to
-    the other's the layers met are, in series, one facet's whole stack (half of each facet's, the two
-    halves together ``t3`` TPU, ``t1`` of the body, ``t2`` TPU)."""
-    return p.t3_mm / p.tpu.youngs_modulus_MPa + p.t1_mm / p.nylon.youngs_modulus_MPa + p.t2_mm / p.tpu.youngs_modulus_MPa
+    """The compliance of two facets pressed face to face, mm^3/N (mm per MPa).
+
+    A rhombus folds in on its diagonal (a valley seen from outside, as every Yoshimura rhombus does), so
+    its two outer faces meet; the model's sheet has the nylon outside, the cover outermost. From one
+    facet's mid-plane (the model's facet is its neutral plane, ``stack.layer_stack``) to the other's,
+    the layers met are, in series, twice the stack above the neutral plane: the cover ``t2`` and the
+    body above it.
+    """
+    zn = layer_stack(p).neutral_mm
+    layers = [(0.0, p.t3_mm, p.tpu), (p.t3_mm, p.t3_mm + p.t1_mm, p.nylon),
+              (p.t3_mm + p.t1_mm, p.t3_mm + p.t1_mm + p.t2_mm, p.tpu)]
+    return 2.0 * sum(max(0.0, z1 - max(z0, zn)) / m.youngs_modulus_MPa for z0, z1, m in layers)
 
 
 #: Two facets whose nodes all lie within this of each other's are folded onto each other, mm.
@@ -116,12 +127,12 @@ def facet_contact(boom, p: Params) -> FacetContact:
         tri[:, 0] = wing[ia]
         h = triangle_heights(m.x0, tri)
         l = np.linalg.norm(m.x0[hinges[ia, 2]] - m.x0[hinges[ia, 1]], axis=1)
-        k.append(l * h**3 / (12.0 * face_compliance(p)))
+        k.append(l * h**3 / (24.0 * face_compliance(p)))          # half the face (module docstring)
     for a, b in pairs:
         stop, h, l = _apex_stop(boom, a, b, per)
         stops.append(stop[None])
         sign.append(np.ones((1, 2)))
-        k.append(np.array([l * h**3 / (12.0 * face_compliance(p))]))
+        k.append(np.array([l * h**3 / (24.0 * face_compliance(p))]))
     if not stops:
         empty = np.zeros((0,))
         return FacetContact(pairs, np.zeros((0, 2, 4), np.int64), np.zeros((0, 2)), empty, empty)
