@@ -28,7 +28,7 @@ def test_only_a_rhombus_folded_beside_a_popped_one_is_folded_onto_itself():
     ones (not flat) do not."""
     _, b = sample("110")
     assert folded_pairs(b).tolist() == [[24 + 7, 24 + 8]]
-    assert folded_pairs(sample("011")[1]).tolist() == [[24 + 3, 24 + 4]]  # rhombus 0, the 1 pop-out's too
+    assert folded_pairs(sample("011")[1]).tolist() == [[24 + 3, 24 + 4]]  # rhombus 0, another 2 pop-out's
     assert folded_pairs(sample("111")[1]).size == 0
     assert folded_pairs(sample("000")[1]).size == 0
 
@@ -47,6 +47,20 @@ def test_the_stops_sit_on_the_folded_diagonal_at_its_built_fold():
     # the apex planes coincide as built: their angle is 0
     assert c.stop_angle[2] == pytest.approx(0.0, abs=1e-9)
     assert np.allclose(stop_folds(with_contact(b.model, c), b.model.x0), c.stop_angle)
+
+
+def test_a_one_pop_out_has_two_folded_rhombi_each_with_its_stops_at_their_built_folds():
+    """001: rhombi 0 and 1 folded flat, two pairs, six stops (two apex stops, whose senses are found
+    per pair), all at their built folds and stress free as built."""
+    p, b = sample("001")
+    assert folded_pairs(b).tolist() == [[24 + 3, 24 + 4], [24 + 5, 24 + 6]]
+    c = facet_contact(b, p)
+    assert c.stops.shape == (6, 2, 4)
+    m = with_contact(b.model, c)
+    assert np.allclose(stop_folds(m, m.x0), c.stop_angle)
+    assert np.allclose(c.stop_angle[4:], 0.0, atol=1e-9)
+    assert set(np.abs(c.stop_sign[4:, 0]).tolist()) == {1.0}
+    assert internal(m, np.zeros(m.n_dofs))[0] == pytest.approx(internal(b.model, np.zeros(m.n_dofs))[0], abs=1e-12)
 
 
 def test_the_apex_stop_is_the_angle_between_the_apex_planes_whatever_its_third_node_does():
