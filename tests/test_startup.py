@@ -17,6 +17,7 @@ from hypothesis import given, strategies as st
 from typer.testing import CliRunner
 
 from yoshifab import console
+from yoshifab.bench import processes
 from yoshifab.cli import _app, app
 from yoshifab.export import markup
 from yoshifab.export.stl import cross_rows, row_norms
@@ -107,6 +108,26 @@ def test_a_build_that_skips_the_teardown_says_and_writes_all_it_would(tmp_path):
     for extra, threads in (({}, "1"), ({"OMP_NUM_THREADS": "3"}, "None"), ({"OPENBLAS_NUM_THREADS": "2"}, "2")):
         out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={**env, **extra})
         assert out.stdout.split()[-1] == threads, extra
+
+
+def test_the_bench_times_the_command_a_user_types_with_its_bytecode_cache(tmp_path):
+    """``yoshifab bench`` runs the install's console script (not ``python -m yoshifab.cli``, which
+    would put the working folder first on sys.path), with the bytecode cache on, and reads the
+    command's own CPU time beside its wall time."""
+    cmd = processes.yoshifab("--version")
+    script = os.path.join(os.path.dirname(sys.executable), "yoshifab")
+    assert cmd == ([script, "--version"] if os.path.isfile(script) else [sys.executable, "-m", "yoshifab.cli",
+                                                                         "--version"])
+    assert "PYTHONDONTWRITEBYTECODE" not in processes.ENV
+    done = subprocess.run(cmd, capture_output=True, text=True, env=processes.ENV, check=True)
+    assert done.stdout.split() == ["yoshifab", __import__("yoshifab").__version__]
+    wall, peak_mib, cpu = processes.run_once(cmd)
+    assert 0 < cpu < 10 * wall and peak_mib > 1
+    cpu_s: dict = {}
+    runs = processes.in_turn({"a": cmd, "b": [sys.executable, "-c", "pass"]}, 2, cpu_s)
+    assert [len(v) for v in runs.values()] == [2, 2] and [len(v) for v in cpu_s.values()] == [2, 2]
+    with pytest.raises(RuntimeError, match="exited 2"):
+        processes.run_once([*cmd[:-1], "build", "--beta", "29", "--out", str(tmp_path)])
 
 
 def _rich_text(t: console.PlainTable, width: int) -> str:

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..export.png import figure_png, pyplot
-from .processes import in_turn, whole_process
+from .processes import in_turn, whole_process, yoshifab
 
 #: The project's targets (the build and sweep issues; the speed issue's 0.4 / 0.6 s and ratio 2).
 BUDGETS = {
@@ -55,16 +55,22 @@ BUDGETS = {
 }
 #: Issue 28's beta sweep (266 betas x 3 lengths), as a user types it.
 SWEEP_798 = ["sweep", "--vary", "beta=31.72:45:0.05", "--vary", "length=40,50,60", "--metrics-only"]
+#: The import floor, as the issue times it: the imports a build cannot do without, and nothing else.
+IMPORT_FLOOR = [sys.executable, "-c", "import numpy, shapely, manifold3d"]
 #: The printer's resolutions, marked on the tessellation chart (mm).
 RESOLUTION = {"nozzle 0.4": 0.4, "layer 0.1": 0.1, "XY step 0.0125": 0.0125}
 
-def _sweeps_798(tmp: str, repeat: int) -> dict[str, float]:
-    """Issue 28's 798-case beta x L sweep, with its charts and ``--no-charts``, taken in turn
-    ``repeat`` times (after one unmeasured run of each): the median wall time of each."""
-    commands = {extra: [sys.executable, "-m", "yoshifab.cli", *SWEEP_798, *extra.split(", ")[1:], "--out", tmp]
-                for extra in ("", ", --no-charts")}
-    runs = in_turn(commands, repeat)
-    return {k: statistics.median(v) for k, v in runs.items()}
+def _sweeps_798(tmp: str, repeat: int) -> dict[str, dict]:
+    """Issue 28's 798-case beta x L sweep, with its charts and ``--no-charts``, and the import floor,
+    taken in turn ``repeat`` times (after one unmeasured run of each): each sweep's median wall and CPU
+    time and its wall as a multiple of the floor's in the same rounds (the machine's mood apart)."""
+    commands = {extra: yoshifab(*SWEEP_798, *extra.split(", ")[1:], "--out", tmp, "--name", f"b798{i}")
+                for i, extra in enumerate(("", ", --no-charts"))}
+    cpu: dict = {}
+    runs = in_turn({**commands, "floor": IMPORT_FLOOR}, repeat, cpu)
+    floor = statistics.median(runs["floor"])
+    return {k: {"s": statistics.median(runs[k]), "cpu_s": statistics.median(cpu[k]), "floor_s": floor,
+                "x_floor": statistics.median(runs[k]) / floor} for k in commands}
 
 
 def median_time(fn, repeat):
@@ -144,7 +150,7 @@ def solver(beta_deg: float = 36.0) -> list[dict]:
 def scaling(modules_list, repeat: int, tmp: str) -> list[dict]:
     """Whole command, peak memory and the report's time per stage (of the last run) per length."""
     rows = []
-    exe = [sys.executable, "-m", "yoshifab.cli", "build", "--out", tmp, "--segments", "1"]  # one sheet, any length
+    exe = yoshifab("build", "--out", tmp, "--segments", "1")  # one sheet, any length
     for m in modules_list:
         dt, rss = whole_process([*exe, "--modules", str(m), "--name", f"scale-{m}"], repeat)
         stages = json.loads((Path(tmp) / f"scale-{m}" / "report.json").read_text())["timings_s"]
@@ -174,16 +180,17 @@ def whole_builds(repeat: int, tmp: str) -> dict:
     b = build(default_params(modules=36), patterns=False)
     slabs = Path(tmp) / "slabs-36.npz"
     mod.dump(b.regions.layers(b.params), slabs)
-    exe = [sys.executable, "-m", "yoshifab.cli", "build", "--out", tmp]
-    commands = {"import floor": [sys.executable, "-c", "import numpy, shapely, manifold3d"],
+    exe = yoshifab("build", "--out", tmp)
+    commands = {"import floor": IMPORT_FLOOR,
                 "10 modules": [*exe, "--segments", "1", "--modules", "10"],
                 "3 modules": [*exe, "--segments", "1", "--modules", "3"],
                 "36 modules": [*exe, "--segments", "1", "--modules", "36"],
                 "floor, 36 modules": [sys.executable, str(_floor_script()), str(slabs), str(Path(tmp) / "floor")],
                 "28 modules in 4 segments": [*exe, "--modules", "28"]}
-    runs = in_turn(commands, repeat)
+    cpu: dict = {}
+    runs = in_turn(commands, repeat, cpu)
     whole = {k: statistics.median(v) for k, v in runs.items()}
-    return {"repeat": repeat, "whole_s": whole, "runs_s": runs,
+    return {"repeat": repeat, "whole_s": whole, "runs_s": runs, "cpu_s": {k: statistics.median(v) for k, v in cpu.items()},
             "floor": {"modules": 36, "yoshifab_s": whole["36 modules"], "floor_s": whole["floor, 36 modules"],
                       "ratio": whole["36 modules"] / whole["floor, 36 modules"]}}
 
@@ -331,8 +338,18 @@ def budgets(quick: bool, repeat: int, tmp: str, whole: dict, plan: dict, sweep_r
     measured["sweep metrics-only, 2 workers (cases/s)"] = pick[("metrics-only", "process")]["whole"]
     measured["sweep full builds (cases/s)"] = pick[("full build", "process")]["whole"]
     # the beta sweep a designer runs, the whole command, with its charts and without taken in turn
+    notes = {}
+    floor = whole["whole_s"]["import floor"]
+    for k, m in (("whole build, 3 modules (s)", "3 modules"), ("whole build, 36 modules (s)", "36 modules"),
+                 ("whole build, 28 modules in 4 segments (s)", "28 modules in 4 segments"),
+                 ("whole build, 10 modules, one sheet (s)", "10 modules")):
+        notes[k] = (f"{whole['whole_s'][m] / floor:.2f}x the import floor ({floor:.3f} s) in the same rounds; "
+                    f"CPU {whole['cpu_s'][m]:.3f} s")
     for extra, t in _sweeps_798(tmp, repeat).items():
-        measured[f"whole sweep, 798-case beta x L metrics-only{extra} (s)"] = t
+        k = f"whole sweep, 798-case beta x L metrics-only{extra} (s)"
+        measured[k] = t["s"]
+        notes[k] = (f"{t['x_floor']:.2f}x the import floor ({t['floor_s']:.3f} s) in the same rounds; "
+                    f"CPU {t['cpu_s']:.3f} s")
     for depth, r in ratios.items():  # interleaved runs (dask_ratio): one scan's pair is noise on 2 cores
         measured[f"Dask / process pool, {depth} (ratio)"] = r["median"]
     rows = []
@@ -340,7 +357,8 @@ def budgets(quick: bool, repeat: int, tmp: str, whole: dict, plan: dict, sweep_r
         if k not in measured:  # Dask not installed: nothing to compare
             continue
         v = measured[k]
-        rows.append({"budget": k, "target": target, "measured": v, "met": v <= target if op == "le" else v >= target})
+        rows.append({"budget": k, "target": target, "measured": v, "met": v <= target if op == "le" else v >= target,
+                     **({"note": notes[k]} if k in notes else {})})
     try:
         import build123d  # noqa: F401
     except ImportError:
@@ -363,7 +381,7 @@ def peer(pairs: int, tmp: str) -> dict:
     """The B-rep peer (build123d/OCCT, ``bench/peer_brep.py``) of the 10-module sheet and ``yoshifab
     build`` of it, each a whole process, taken in turn ``pairs`` times (after one unmeasured run of
     each): their medians and the median of the pairs' ratios (peer / yoshifab)."""
-    ours = [sys.executable, "-m", "yoshifab.cli", "build", "--segments", "1", "--modules", "10", "--out", tmp]
+    ours = yoshifab("build", "--segments", "1", "--modules", "10", "--out", tmp)
     theirs = [sys.executable, "-m", "yoshifab.bench.peer_brep", "10", tmp]
     t = in_turn({"ours": ours, "theirs": theirs}, pairs)
     runs = list(zip(t["ours"], t["theirs"]))
