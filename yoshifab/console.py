@@ -392,7 +392,7 @@ def bench_table(res: dict, out: str) -> None:
     for r in res["budgets"]:
         met = "-" if r["met"] is None else ("yes" if r["met"] else ("not met (quick)" if quick else "[red]MISSED[/]"))
         t.add_row(r["budget"], fmt(r["target"]), fmt(r["measured"]), met)
-        if r.get("note") and r["measured"] is None:
+        if r.get("note"):  # (a whole command's: its multiple of the floor in its rounds, its CPU time)
             notes.append(f"{r['budget']}: {r['note']}")
     console.print(t)
     if quick:

@@ -190,7 +190,8 @@ def whole_builds(repeat: int, tmp: str) -> dict:
     cpu: dict = {}
     runs = in_turn(commands, repeat, cpu)
     whole = {k: statistics.median(v) for k, v in runs.items()}
-    return {"repeat": repeat, "whole_s": whole, "runs_s": runs, "cpu_s": {k: statistics.median(v) for k, v in cpu.items()},
+    return {"repeat": repeat, "whole_s": whole, "runs_s": runs,
+            "cpu_s": {k: statistics.median(v) for k, v in cpu.items()},
             "floor": {"modules": 36, "yoshifab_s": whole["36 modules"], "floor_s": whole["floor, 36 modules"],
                       "ratio": whole["36 modules"] / whole["floor, 36 modules"]}}
 
@@ -337,7 +338,8 @@ def budgets(quick: bool, repeat: int, tmp: str, whole: dict, plan: dict, sweep_r
     measured["sweep metrics-only, one core (cases/s)"] = pick[("metrics-only", "serial")]["running"]
     measured["sweep metrics-only, 2 workers (cases/s)"] = pick[("metrics-only", "process")]["whole"]
     measured["sweep full builds (cases/s)"] = pick[("full build", "process")]["whole"]
-    # the beta sweep a designer runs, the whole command, with its charts and without taken in turn
+    # beside each whole command: its multiple of the import floor taken in the same rounds, and its CPU
+    # time (a slow machine moves the floor too; a slow command does not)
     notes = {}
     floor = whole["whole_s"]["import floor"]
     for k, m in (("whole build, 3 modules (s)", "3 modules"), ("whole build, 36 modules (s)", "36 modules"),
@@ -345,6 +347,7 @@ def budgets(quick: bool, repeat: int, tmp: str, whole: dict, plan: dict, sweep_r
                  ("whole build, 10 modules, one sheet (s)", "10 modules")):
         notes[k] = (f"{whole['whole_s'][m] / floor:.2f}x the import floor ({floor:.3f} s) in the same rounds; "
                     f"CPU {whole['cpu_s'][m]:.3f} s")
+    # the beta sweep a designer runs, the whole command, with its charts and without taken in turn
     for extra, t in _sweeps_798(tmp, repeat).items():
         k = f"whole sweep, 798-case beta x L metrics-only{extra} (s)"
         measured[k] = t["s"]
