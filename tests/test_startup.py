@@ -20,7 +20,7 @@ from yoshifab import console
 from yoshifab.bench import processes
 from yoshifab.cli import _app, app
 from yoshifab.export import markup
-from yoshifab.export.stl import cross_rows, row_norms
+from yoshifab.bodies import cross_rows, row_norms
 from yoshifab.export.threemf import Background
 from yoshifab.params import default_params
 from yoshifab.pipeline import build
@@ -57,7 +57,7 @@ def test_markup_escapes_as_html_does(text, quote):
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
 def test_the_row_cross_products_and_norms_are_numpys_to_the_bit(dtype):
-    """stl.cross_rows and row_norms (the STL's normals, the volume, the degenerate-triangle check) give
+    """bodies.cross_rows and row_norms (the STL's normals, the volume, the degenerate-triangle check) give
     np.cross's and np.linalg.norm's very floats, on random rows over 16 decades and on a solid's edges."""
     rng = np.random.default_rng(7)
     a = (rng.standard_normal((5000, 3)) * 10.0 ** rng.uniform(-8, 8, (5000, 1))).astype(dtype)
@@ -74,8 +74,8 @@ def test_a_background_call_gives_its_value_or_its_exception_however_often_asked(
     """threemf.Background (a bare thread, not waited for at its start): result() waits, then gives the
     value or raises the call's exception, and a second call gives the same at once."""
     gate = threading.Event()
-    slow = Background(lambda: gate.wait(5) and 42)
-    gate.set()
+    slow = Background(lambda: gate.wait(5) and 42)     # 42 only once the gate is open
+    threading.Timer(0.05, gate.set).start()            # opened after result() is asked for
     assert slow.result() == 42 and slow.result() == 42
     failing = Background(lambda: 1 / 0)
     for _ in range(2):

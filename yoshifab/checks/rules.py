@@ -14,7 +14,7 @@ import numpy as np
 import shapely
 
 from .. import tol
-from ..export.stl import cross_rows, row_norms
+from ..bodies import cross_rows, row_norms
 from ..params import Params, fits_either_way
 
 

@@ -17,25 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..bodies import Solid
+from ..bodies import Solid, cross_rows, row_norms
 
 _RECORD = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attr", "<u2")])
 _HEADER = b"binary STL written by yoshifab; units: millimetres".ljust(80, b" ")
-
-
-def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``np.cross`` of two (N, 3) arrays, the same floats (numpy's own products and differences,
-    in its order) without its axis moves and copies: a fifth of its time (1.3 ms at 24 000 rows)."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape), np.result_type(a, b))
-    for k, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
-        np.multiply(a[:, i], b[:, j], out=out[:, k])
-        out[:, k] -= a[:, j] * b[:, i]
-    return out
-
-
-def row_norms(x: np.ndarray) -> np.ndarray:
-    """``np.linalg.norm(x, axis=1, keepdims=True)`` of a real (N, 3) array, the same floats (its own sum of squares)."""
-    return np.sqrt(np.add.reduce(x * x, axis=1, keepdims=True))
 
 
 def stl_bytes(solid: Solid) -> bytes:
