@@ -182,6 +182,55 @@ def test_vertex_web_is_checked():
         build(default_params(), ("111",) * 3, vertex_web="plate")
 
 
+class _Reached(Exception):
+    """Raised by a stand-in solver to hand back what the test under it was given."""
+
+
+def test_compression_hands_its_model_options_on_to_the_model(monkeypatch):
+    """``compression``'s ``vertex_web``, ``wall_contact`` and ``facet_contact`` reach the model the plate
+    presses (the stroke itself stood in for, stress free: only what it is handed is looked at)."""
+    from yoshifab.mechanics import loadtests
+
+    def grab(model, *args, **kwargs):
+        raise _Reached(model)
+
+    monkeypatch.setattr(loadtests, "plate_stroke", grab)
+    p = default_params()
+
+    def model_of(**options):
+        with pytest.raises(_Reached) as got:
+            loadtests.compression(p, "110,110,110", stroke_mm=0.1, annealed=False, **options)
+        return got.value.args[0]
+
+    plain = model_of()
+    assert len(plain.webs) == 0 and len(plain.stops) == 0
+    membrane = model_of(vertex_web="membrane")
+    assert len(membrane.webs) == 21 and len(membrane.stops) == 0     # a membrane at each of the 21 vertices
+    walls = model_of(wall_contact=True)
+    assert len(walls.webs) == 0 and len(walls.stops) == 66           # one stop per interior crease segment
+    faces = model_of(facet_contact=True)
+    assert len(faces.stops) == 9                                      # per folded rhombus: 2 strip segments + apex
+    both = model_of(vertex_web="membrane", wall_contact=True, facet_contact=True)
+    assert len(both.webs) == 21 and len(both.stops) == 66 + 9
+
+
+def test_bending_hands_the_vertex_web_on_to_the_rig(monkeypatch):
+    import importlib
+
+    bending = importlib.import_module("yoshifab.mechanics.bending")  # the module, not the function
+
+    def grab(*args, **kwargs):
+        raise _Reached(kwargs)
+
+    monkeypatch.setattr(bending, "deploy", grab)
+    with pytest.raises(_Reached) as got:
+        bending.bending(default_params(), "111", "valley", vertex_web="membrane", wall_contact=True)
+    assert got.value.args[0]["vertex_web"] == "membrane" and got.value.args[0]["wall_contact"] is True
+    with pytest.raises(_Reached) as got:
+        bending.bending(default_params(), "111", "valley")
+    assert got.value.args[0]["vertex_web"] == "bars" and got.value.args[0]["wall_contact"] is False
+
+
 def test_a_patch_is_no_stiffer_than_a_uniform_strain_allows(boom):
     """The condensed stiffness is the least energy over the patch's motions with the strip ends given:
     moved as a uniform dilation (an admissible field: the panels' edges and the strips' end lines carry

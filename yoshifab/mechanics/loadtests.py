@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import ParamError
 from ..export.png import figure_png, pyplot
 from ..params import Params
-from . import curves
+from . import curves, facets
 from .bending import bending
 from .contact import folded_stack, plate_stroke
 from .floor import strip_floor
@@ -72,7 +72,7 @@ def stroke_travel(stroke_mm: float, steps: int | None = None) -> np.ndarray:
 def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | None = None,
                 resolution: int = DEFAULT_RESOLUTION, annealed: bool = True, progress=None,
                 strip_links: int = 1, strip_rest: str = "folded", wall_contact: bool = False,
-                triangle_floor: bool = True) -> dict:
+                triangle_floor: bool = True, vertex_web: str = "bars", facet_contact: bool = False) -> dict:
     """Compression between flat plates along the boom's axis, the top plate moved ``stroke_mm`` down.
 
     The plate is a one-sided contact on the top ring and each module stops at its folded height
@@ -93,6 +93,9 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
         wall_contact: the crease walls' one-sided stops (``model.build``; off by default).
         triangle_floor: the crease strips' triangles cannot be pressed below the strip's thickness
             (``contact.strip_floor``; on by default; it acts only on a triangle pressed that thin).
+        vertex_web: the base round each vertex, "bars" (default) or "membrane" (``model.build``).
+        facet_contact: a folded rhombus's two facets bear on each other (``facets``; off by default;
+            only a state with a rhombus folded flat as built, e.g. 110, has any).
 
     Returns:
         The document (see the module docstring), and: ``snap_throughs`` the curve's load drops (by the
@@ -110,13 +113,14 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
     travel = stroke_travel(float(stroke_mm), steps)
     t0 = time.perf_counter()
     dep = deploy(p, states, resolution, annealed, strip_links=strip_links, strip_rest=strip_rest,
-                 wall_contact=wall_contact)
+                 wall_contact=wall_contact, vertex_web=vertex_web)
     boom = dep.boom
+    m = facets.with_contact(boom.model, facets.facet_contact(boom, p)) if facet_contact else boom.model
     folded_mm = build(p, ("000",) * len(states), resolution, strip_links=strip_links).height_mm / len(states)
     layers = stacked(p)
     stack = folded_stack(boom, layers.height_mm, row_mm=layers.row_mm)
     floor = strip_floor(boom) if triangle_floor else None
-    path = plate_stroke(boom.model, boom.top, dep.u, travel, stack=stack, progress=progress, floor=floor)
+    path = plate_stroke(m, boom.top, dep.u, travel, stack=stack, progress=progress, floor=floor)
     d, F = np.asarray(path.displacement_mm, float), np.asarray(path.load_N, float)
     # The first limit on the path before its first jump, located between steps as every path's is
     # (``events.path_events``); a path that jumps from a rising load (a bifurcation) peaks there.
@@ -144,7 +148,7 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
     return {
         "test": "compression",
         "inputs": _inputs(p, states=list(states), stroke_mm=float(stroke_mm), steps=len(travel)),
-        "model": {**_describe(boom, dep.annealed), "plates": PLATES,
+        "model": {**_describe(boom, dep.annealed), "plates": PLATES, **_options(m, vertex_web, wall_contact, facet_contact),
                   "folded_height_mm": folded_mm, "stacked_height_mm": layers.height_mm,
                   "stacked_layers": layers.layers},
         "fitted": {**FITTED, "value_MPa": p.tpu.youngs_modulus_MPa},
@@ -164,6 +168,13 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
         "solver": "plate stroke (contact.plate_stroke)",
         "seconds": time.perf_counter() - t0,
     }
+
+
+def _options(m, vertex_web: str, wall_contact: bool, facet_contact: bool) -> dict:
+    """The model options a compression ran with, and what they put in the model (a check can see an
+    option reached it): the vertex web, the walls' and facets' contact, the stops and membranes."""
+    return {"vertex_web": vertex_web, "wall_contact": bool(wall_contact), "facet_contact": bool(facet_contact),
+            "stops": len(m.stops), "membranes": len(m.webs)}
 
 
 def stiffness(p: Params, states=None, resolution: int = DEFAULT_RESOLUTION) -> dict:
