@@ -12,18 +12,14 @@ For the default design's vertices and the nylon + TPU (``table2``) and pure-TPU 
 3. relaxed under the annealing prestress, and compressed to 3 mm (initial stiffness, first limit,
    where the path stops), each web, with and without the walls' contact.
 
-``loadtests.compression`` does not take ``vertex_web`` yet (its file is another helper's this round):
-this script hands it the membrane by replacing the module's ``deploy`` and ``build`` with the same
-functions given ``vertex_web`` — only here, never in the library. Likewise ``contact.energy`` (the
-jumps' line search) counts bars and hinges only; this script adds the stops' and membranes' energy
-(``elements.energy``), without which a jump of a model with either never converges.
+``loadtests.compression`` takes ``vertex_web`` (sixth round; the fifth round's script stood in for it by
+replacing the module's ``deploy`` and ``build``), and ``contact.energy`` counts every element's energy.
 
 Not a test: the model's numbers, to be read against the data (``../shared/mechanics/README.md``).
 """
 
 from __future__ import annotations
 
-import functools
 import sys
 from pathlib import Path
 
@@ -33,8 +29,8 @@ import scipy.sparse.linalg as sla
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from yoshifab.errors import GeometryError  # noqa: E402
-from yoshifab.mechanics import contact, loadtests, model, prestress, web  # noqa: E402
-from yoshifab.mechanics.elements import energy, internal  # noqa: E402
+from yoshifab.mechanics import loadtests, model, web  # noqa: E402
+from yoshifab.mechanics.elements import internal  # noqa: E402
 from yoshifab.params import default_params, load_profile, make_params  # noqa: E402
 
 PROFILES = ("table2", "table2-tpu")
@@ -112,26 +108,11 @@ def axial(profile: str, vertex_web: str) -> float:
     return -float((K @ u)[moved].sum())
 
 
-def _whole_energy(bars_and_hinges):
-    """``contact.energy`` with every element's energy (the stops' and membranes' too)."""
-
-    def total(m, u, stack=None, floor=None):
-        return bars_and_hinges(m, u, stack, floor) - bars_and_hinges(m, u) + energy(m, u)
-
-    return total
-
-
 def compression(profile: str, vertex_web: str, **kw) -> str:
-    saved = loadtests.deploy, loadtests.build, contact.energy
-    loadtests.deploy = functools.partial(prestress.deploy, vertex_web=vertex_web)
-    loadtests.build = functools.partial(model.build, vertex_web=vertex_web)
-    contact.energy = _whole_energy(contact.energy)
     try:
-        doc = loadtests.compression(_params(profile), stroke_mm=3.0, **kw)
+        doc = loadtests.compression(_params(profile), stroke_mm=3.0, vertex_web=vertex_web, **kw)
     except GeometryError as exc:
         return f"does not settle ({exc})"
-    finally:
-        loadtests.deploy, loadtests.build, contact.energy = saved
     k, first = doc["initial_stiffness_N_per_mm"], doc["first_limit"]
     k_txt = "-" if k is None else f"{k:.1f} N/mm"
     lim = "none" if first is None else f"{first['load_N']:.1f} N at {first['displacement_mm']:.2f} mm"
