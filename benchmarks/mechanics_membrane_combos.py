@@ -44,7 +44,7 @@ def _cpu() -> float:
 
 def run(profile: str, resolution: int, facet_contact: bool, walls: bool, web: str, tpu_E: float | None,
         stroke_mm: float, steps: int | None = None,
-        strip_rest: str = "folded") -> dict:
+        strip_rest: str = "folded", settle_by: str = "continuation") -> dict:
     """One compression's figures (or why it did not run) as a plain dict."""
     p = default_params() if profile == "table2" else make_params(load_profile(profile))
     if tpu_E is not None:
@@ -53,12 +53,12 @@ def run(profile: str, resolution: int, facet_contact: bool, walls: bool, web: st
             p = dataclasses.replace(p, nylon=dataclasses.replace(p.nylon, youngs_modulus_MPa=tpu_E))
     row = {"profile": profile, "resolution": resolution, "vertex_web": web, "wall_contact": walls,
            "facet_contact": facet_contact, "tpu_E_MPa": p.tpu.youngs_modulus_MPa, "steps": steps,
-           "strip_rest": strip_rest}
+           "strip_rest": strip_rest, "settle_by": settle_by}
     t0 = _cpu()
     try:
         doc = compression(p, stroke_mm=stroke_mm, resolution=resolution, wall_contact=walls,
                           vertex_web=web, facet_contact=facet_contact, steps=steps,
-                          strip_rest=strip_rest)
+                          strip_rest=strip_rest, settle_by=settle_by)
     except GeometryError as exc:
         row.update(settled=False, why=str(exc), cpu_s=round(_cpu() - t0, 1))
         return row
@@ -70,6 +70,9 @@ def run(profile: str, resolution: int, facet_contact: bool, walls: bool, web: st
                jumps=[(round(j["displacement_mm"], 3), round(j.get("load_N", float("nan")), 2))
                       for j in doc["jumps"]][:4],
                stops=doc["model"]["stops"], membranes=doc["model"]["membranes"],
+               held_fraction=doc["model"]["prestress_held_by_continuation"],
+               drops=[(round(x["displacement_mm"], 3), round(x["load_N"], 2)) for x in doc["snap_throughs"][:4]],
+               module_heights_mm=[round(h, 2) for h in doc["module_heights_mm"][0]],
                load_at_N={f"{t:g}": round(float(np.interp(t, d, F)), 1) for t in SAMPLES_MM if t <= d[-1]},
                cpu_s=round(_cpu() - t0, 1))
     return row
@@ -123,13 +126,14 @@ def main() -> None:
     ap.add_argument("--stroke", type=float, default=3.0)
     ap.add_argument("--steps", type=int, default=None, help="equal plate steps (default 0.1 mm steps)")
     ap.add_argument("--strip-rest", default="folded", choices=("folded", "half-fold"))
+    ap.add_argument("--settle-by", default="continuation", choices=("continuation", "descent"))
     ap.add_argument("--chart", metavar="PNG", help="draw the nylon + TPU chart (CHARTED) to this file instead")
     a = ap.parse_args()
     if a.chart:
         chart(a.chart)
         return
     print(json.dumps(run(a.profile, a.resolution, a.facet_contact, not a.no_walls, a.web, a.tpu_E, a.stroke, a.steps,
-                         a.strip_rest)))
+                         a.strip_rest, a.settle_by)))
 
 
 if __name__ == "__main__":

@@ -63,7 +63,8 @@ def test_nylon_initial_stiffness_within_25_percent():
                    "annealing prestress (half of it: 77 N; the half-fold strip rest: 53.9 N, but then the "
                    "pure-TPU 111 does not settle; the crease walls' contact, opt-in, acts only under the default rest: 80.8 N "
                    "at 1.78 mm but 54.1 N/mm; the base round each vertex as a membrane, opt-in, with the walls: 41.1 N at "
-                   "1.84 mm, 27.6 N/mm, but the pure-TPU 111 does not settle on it), docs/mechanics.md")
+                   "1.84 mm, 27.6 N/mm, but the pure-TPU 111 does not settle on it; at resolution 2 52.1 N at "
+                   "2.89 mm, but 24.4 N/mm and the pure-TPU 111 still does not settle), docs/mechanics.md")
 def test_nylon_first_peak_within_25_percent():
     doc, m = predicted("table2"), measured("Nylon_Full_expand")
     assert doc["first_limit"]["load_N"] == pytest.approx(m["peak"], rel=0.25)
@@ -75,6 +76,81 @@ def test_nylon_first_peak_within_25_percent():
 def test_nylon_first_peak_displacement_within_30_percent():
     doc, m = predicted("table2"), measured("Nylon_Full_expand")
     assert doc["first_limit"]["displacement_mm"] == pytest.approx(m["at"], rel=0.30)
+
+
+@lru_cache(maxsize=None)
+def membrane_walls_resolution_2() -> dict:
+    """The sixth round's closest combination (opt-in, docs/mechanics.md): the vertex membrane, the walls'
+    contact, resolution 2, on the nylon + TPU sample (~35 s of CPU)."""
+    return loadtests.compression(default_params(), stroke_mm=3.0, resolution=2, vertex_web="membrane",
+                                 wall_contact=True)
+
+
+def test_membrane_walls_resolution_2_meets_the_nylon_peak_and_where_it_comes():
+    """The one combination in six rounds whose nylon curve has the test's peak: 52.1 N at 2.89 mm
+    (measured 54.8 N at 2.86 mm); not the default, because the pure-TPU 111 does not settle on it
+    (``test_membrane_walls_resolution_2_does_not_hold_the_pure_tpu_111``)."""
+    doc, m = membrane_walls_resolution_2(), measured("Nylon_Full_expand")
+    assert doc["model"]["membranes"] == 21 and doc["model"]["stops"] > 0 and doc["model"]["resolution"] == 2
+    assert doc["first_limit"]["load_N"] == pytest.approx(m["peak"], rel=0.25)
+    assert doc["first_limit"]["displacement_mm"] == pytest.approx(m["at"], rel=0.30)
+
+
+@pytest.mark.xfail(strict=True, reason="24.4 N/mm against 32.7 (-25.5 %; 24.36 at 0.05 mm steps): the "
+                   "membrane with the walls at resolution 2 is just soft of the 25 % band, docs/mechanics.md")
+def test_membrane_walls_resolution_2_nylon_initial_stiffness_within_25_percent():
+    doc, m = membrane_walls_resolution_2(), measured("Nylon_Full_expand")
+    assert doc["initial_stiffness_N_per_mm"] == pytest.approx(m["k"], rel=0.25)
+
+
+def test_membrane_walls_resolution_2_does_not_hold_the_pure_tpu_111_by_continuation():
+    """The pure-TPU 111 (the fitted figure's sample) on that combination: the continuation's symmetric
+    branch loses stability at ~57 % of the annealing prestress, for any TPU modulus (all its stiffnesses
+    and the prestress scale with it); ``settle_by="descent"`` goes on past it (the tests below)."""
+    from yoshifab.errors import GeometryError
+
+    with pytest.raises(GeometryError, match="does not settle"):
+        loadtests.compression(make_params(load_profile("table2-tpu")), stroke_mm=3.0, resolution=2,
+                              vertex_web="membrane", wall_contact=True)
+
+
+@lru_cache(maxsize=None)
+def sixth_round(profile: str, tpu_E_MPa: float | None = None) -> dict:
+    """The sixth round's candidate (opt-in, docs/mechanics.md): the vertex membrane, the walls' contact,
+    resolution 2, the prestress settled past the branch by a descent; its curve's figures read by the
+    rule the measured ones are (``curves.summary``: the first drop of at least 3 % or 0.5 N), at the TPU
+    modulus given (default the profile's). ~30-45 s of CPU each."""
+    import dataclasses
+
+    p = make_params(load_profile(profile))
+    if tpu_E_MPa is not None:
+        p = dataclasses.replace(p, tpu=dataclasses.replace(p.tpu, youngs_modulus_MPa=tpu_E_MPa))
+        if p.nylon.name.startswith("TPU"):   # the pure-TPU profile prints extruder 2 in TPU as well
+            p = dataclasses.replace(p, nylon=dataclasses.replace(p.nylon, youngs_modulus_MPa=tpu_E_MPa))
+    doc = loadtests.compression(p, stroke_mm=3.0, resolution=2, vertex_web="membrane", wall_contact=True,
+                                settle_by="descent")
+    return curves.summary(doc["curve"]["displacement_mm"], doc["curve"]["load_N"])
+
+
+def sixth_round_fitted_E() -> float:
+    """The one fitted figure refit by the same procedure on the same files: the pure-TPU model is linear
+    in E, so E = E0 * k_measured / k_model(E0)."""
+    e0 = make_params(load_profile("table2-tpu")).tpu.youngs_modulus_MPa
+    return e0 * measured("TPU_Full_Expand")["k"] / sixth_round("table2-tpu")["initial_stiffness_N_per_mm"]
+
+
+def test_sixth_round_tpu_only_refit_stiffness_and_first_peak():
+    e = sixth_round_fitted_E()
+    got, m = sixth_round("table2-tpu", e), measured("TPU_Full_Expand")
+    assert got["initial_stiffness_N_per_mm"] == pytest.approx(m["k"], rel=0.02)      # the fit, reproduced
+    assert got["first_limit"]["load_N"] == pytest.approx(m["peak"], rel=0.15)
+
+
+def test_sixth_round_nylon_stiffness_first_peak_and_where_with_the_refit_modulus():
+    got, m = sixth_round("table2", sixth_round_fitted_E()), measured("Nylon_Full_expand")
+    assert got["initial_stiffness_N_per_mm"] == pytest.approx(m["k"], rel=0.25)
+    assert got["first_limit"]["load_N"] == pytest.approx(m["peak"], rel=0.25)
+    assert got["first_limit"]["displacement_mm"] == pytest.approx(m["at"], rel=0.30)
 
 
 def test_nylon_sample_is_stiffer_than_the_tpu_one():

@@ -259,3 +259,39 @@ def test_the_pure_tpu_111_does_not_hold_the_annealing_prestress_on_the_membrane(
     # The nylon + TPU sample holds it.
     dep = deploy(default_params(), ("111",) * 3, vertex_web="membrane")
     assert dep.settle_mm < 0
+
+
+def test_settle_by_is_checked_and_changes_nothing_where_the_continuation_holds():
+    from yoshifab.mechanics.prestress import deploy
+
+    with pytest.raises(ParamError, match="settle_by"):
+        deploy(default_params(), ("111",) * 3, settle_by="jump")
+    plain = deploy(default_params(), ("111",) * 3)
+    descent = deploy(default_params(), ("111",) * 3, settle_by="descent")
+    assert plain.held_fraction == descent.held_fraction == 1.0
+    assert np.array_equal(plain.u, descent.u)
+
+
+@pytest.mark.slow
+def test_the_pure_tpu_111_on_the_membrane_lands_in_a_stable_111_past_its_branch():
+    """The sixth round's finding (docs/mechanics.md): where the continuation's symmetric branch loses
+    stability (~49 % of the prestress), a stable equilibrium at the whole prestress lies downhill, and it
+    is still a 111 (every module within 1 mm of its kinematic height), not a folded boom."""
+    from yoshifab.mechanics.elements import free_dofs
+    from yoshifab.mechanics.newton import Space
+    from yoshifab.mechanics.prestress import deploy
+    from yoshifab.params import load_profile, make_params
+
+    p = make_params(load_profile("table2-tpu"))
+    dep = deploy(p, ("111",) * 3, vertex_web="membrane", wall_contact=True, settle_by="descent")
+    assert 0.3 < dep.held_fraction < 0.7
+    m = dep.boom.model
+    _, f, K = internal(m, np.asarray(dep.u))
+    free = free_dofs(m)                                               # the top ring stands free along z
+    assert 3 * dep.boom.top[0] + 2 in free
+    assert np.abs(f[free]).max() < 1e-5 * np.abs(f).max() + 1e-6    # an equilibrium
+    assert Space(m.n_dofs, free).factorize(K).negative == 0           # a stable one
+    x = m.x0 + dep.u.reshape(-1, 3)
+    height = x[dep.boom.top, 2].mean() - x[dep.boom.bottom, 2].mean()
+    kinematic = m.x0[dep.boom.top, 2].mean() - m.x0[dep.boom.bottom, 2].mean()
+    assert 0 < kinematic - height < 3.0                               # settled a little, still a 111

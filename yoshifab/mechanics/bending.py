@@ -184,11 +184,12 @@ def settle(m: Model, u: np.ndarray, centre_state: str = "", steps: int = SETTLE_
 
 def rig(p: Params, centre_state: str = "111", load_side: str = "valley", span_mm: float | None = None,
         resolution: int = DEFAULT_RESOLUTION, annealed: bool = True, wall_contact: bool = False,
-        facet_contact: bool = FACET_CONTACT, vertex_web: str = "bars") -> Rig:
+        facet_contact: bool = FACET_CONTACT, vertex_web: str = "bars", settle_by: str = "continuation") -> Rig:
     """The 5-module sample with centre ``centre_state`` in the 3-point rig, settled and unloaded
     (``wall_contact``: the crease walls' one-sided stops, ``model.build``; off by default, as for
     compression; ``facet_contact``: a folded rhombus's two facets bear on each other, ``facets``;
-    ``vertex_web``: the base round each vertex, "bars" or "membrane", ``model.build``).
+    ``vertex_web``: the base round each vertex, "bars" or "membrane", ``model.build``; ``settle_by``: how
+    the prestress is reached, ``prestress.SETTLES``).
 
     Raises:
         ParamError: a bad state, side or span (shorter than the sample).
@@ -200,7 +201,7 @@ def rig(p: Params, centre_state: str = "111", load_side: str = "valley", span_mm
     q = dataclasses.replace(p, modules=5)
     states = ("111", "111", centre_state, "111", "111")
     dep = deploy(q, states, resolution, annealed, free_top=False, wall_contact=wall_contact,
-                 vertex_web=vertex_web)  # both end rings held (u = 0 there)
+                 vertex_web=vertex_web, settle_by=settle_by)  # both end rings held (u = 0 there)
     boom, m = dep.boom, dep.boom.model
     frame = _frame(boom, centre_state, load_side)
     x = m.x0 @ frame.T
@@ -260,7 +261,7 @@ def linear_response(r: Rig) -> dict:
 def bending(p: Params, center_state: str = "111", load_side: str = "valley", span_mm: float | None = None,
             deflection_mm: float = 4.0, steps: int = 15, resolution: int = DEFAULT_RESOLUTION,
             annealed: bool = True, max_steps: int = 400, wall_contact: bool = False,
-            facet_contact: bool = FACET_CONTACT, vertex_web: str = "bars") -> dict:
+            facet_contact: bool = FACET_CONTACT, vertex_web: str = "bars", settle_by: str = "continuation") -> dict:
     """The paper's 3-point bending: 5 modules (111, 111, S, 111, 111) simply supported, the ring
     fixture round the centre module pressed on a valley crease or on a vertex (module docstring).
 
@@ -277,6 +278,7 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
         wall_contact: the crease walls' one-sided stops (``rig``).
         facet_contact: a folded rhombus's facets bear on each other (``rig``, ``facets``).
         vertex_web: the base round each vertex, "bars" (default) or "membrane" (``rig``).
+        settle_by: how the prestress is reached (``rig``; ``prestress.SETTLES``).
 
     Returns:
         The document: ``load_point_stiffness_N_per_mm`` and ``bending_stiffness_Nmm_per_rad`` (linear,
@@ -286,7 +288,8 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
     if not (isinstance(deflection_mm, (int, float)) and deflection_mm > 0):
         raise ParamError("deflection_mm", f"{deflection_mm!r} must be > 0", "give deflection_mm=3")
     t0 = time.perf_counter()
-    r = rig(p, center_state, load_side, span_mm, resolution, annealed, wall_contact, facet_contact, vertex_web)
+    r = rig(p, center_state, load_side, span_mm, resolution, annealed, wall_contact, facet_contact, vertex_web,
+            settle_by)
     lin = linear_response(r)
     f = np.zeros(r.model.n_dofs)
     f[r.ring_dofs] = -1.0 / len(r.ring)  # 1 N in all along -x; f . u is then the ring's travel
@@ -305,7 +308,7 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
         "inputs": inputs(dataclasses.replace(p, modules=5), states=["111", "111", centre_state, "111", "111"],
                          center_state=centre_state, load_side=load_side, span_mm=r.span_mm,
                          deflection_mm=float(deflection_mm), steps=steps, wall_contact=wall_contact,
-                         facet_contact=facet_contact, vertex_web=vertex_web),
+                         facet_contact=facet_contact, vertex_web=vertex_web, settle_by=settle_by),
         "model": {**describe(r.boom, r.annealed),
                   "supports": f"simply supported: rigid caps on the end rings, pinned on the bending axis "
                               f"{r.span_mm:.1f} mm apart (base a pin, top a roller along the chord); "

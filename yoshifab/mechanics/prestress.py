@@ -19,7 +19,10 @@ after each success up to ``MAX_RAMP``, halved on failure) with full Newton steps
 next full step puts right, and a line search that cuts the step also cuts the soft motion the step is
 there to make (the default 3-module 111 took 166 factorizations with it, 35 without, to the same state
 within 1e-9 mm). ``deploy`` is kept per process (memoized, its ``u`` read-only; ``forget_deployed``
-drops them), so the tests of one design relax it once.
+drops them), so the tests of one design relax it once. Where the continuation's branch loses stability
+before the whole prestress (a flat vertex's mode: docs/mechanics.md), ``deploy(..., settle_by="descent")``
+goes on as a pop-in does, to the nearest stable state downhill at the whole prestress
+(``contact.minimize``); by default it gives up there.
 """
 
 from __future__ import annotations
@@ -32,7 +35,9 @@ import numpy as np
 
 from ..errors import GeometryError, ParamError
 from ..params import Params
+from .contact import minimize
 from .elements import Model, dihedral, free_dofs, stop_folds
+from .floor import TriangleFloor, strip_floor
 from .model import DEFAULT_RESOLUTION, Boom, build
 from .newton import Space, newton_solve
 
@@ -60,12 +65,15 @@ class Deployed:
         u: (3N,) the relaxed displacements from the kinematic shape, mm (an equilibrium).
         annealed: True when the strips' rests are the folded state's (False: stress free as built).
         settle_mm: how far the top ring sank relaxing (mean), mm.
+        held_fraction: the share of the prestress the continuation followed the state to: 1 when it
+            held all of it; less when the rest was crossed by a descent (``deploy``'s ``settle_by``).
     """
 
     boom: Boom
     u: np.ndarray
     annealed: bool
     settle_mm: float
+    held_fraction: float = 1.0
 
 
 #: How the crease strips' annealed rest angles are taken (``deploy``'s ``strip_rest``): "folded", the
@@ -73,6 +81,13 @@ class Deployed:
 #: half its panels' fold (``annealed_rest``; docs/mechanics.md says what it changes and why it is not
 #: the default yet).
 STRIP_RESTS = ("folded", "half-fold")
+
+#: How ``deploy`` reaches the prestressed state (its ``settle_by``): "continuation" (the default) follows
+#: the state from stress free to the whole prestress and gives up where that branch loses stability;
+#: "descent" then goes on as a pop-in does (``contact.minimize``): to the nearest stable equilibrium
+#: downhill at the whole prestress, from the branch's last stable state (docs/mechanics.md, sixth round:
+#: the pure-TPU 111 on the vertex membrane has one, next to its symmetric branch).
+SETTLES = ("continuation", "descent")
 
 
 def _kept_per_process(deploy_fn):
@@ -96,7 +111,7 @@ def _kept_per_process(deploy_fn):
 @_kept_per_process
 def deploy(p: Params, states, resolution: int = DEFAULT_RESOLUTION, annealed: bool = True,
            free_top: bool = True, strip_links: int = 1, *, strip_rest: str = "folded",
-           wall_contact: bool = False, vertex_web: str = "bars") -> Deployed:
+           wall_contact: bool = False, vertex_web: str = "bars", settle_by: str = "continuation") -> Deployed:
     """The boom of ``p`` in ``states``, relaxed under the annealing prestress (or stress free).
 
     Args:
@@ -111,14 +126,19 @@ def deploy(p: Params, states, resolution: int = DEFAULT_RESOLUTION, annealed: bo
         wall_contact: the crease walls' one-sided stops (``model.build``); the anneal sets them where
             000 pressed them together.
         vertex_web: the base round each vertex, "bars" (default) or "membrane" (``model.build``).
+        settle_by: "continuation" (default) or "descent" (``SETTLES``): where the continuation's branch
+            loses stability, descend to the nearest stable state at the whole prestress.
 
     Raises:
-        ParamError: ``strip_rest`` is not one of ``STRIP_RESTS``.
+        ParamError: ``strip_rest`` or ``settle_by`` is not one of its choices.
         GeometryError: the relaxation does not converge (the state does not hold under its prestress).
     """
     if strip_rest not in STRIP_RESTS:
         raise ParamError("strip_rest", f"{strip_rest!r} is not one of {', '.join(STRIP_RESTS)}",
                          'give strip_rest="folded" (the default) or "half-fold"')
+    if settle_by not in SETTLES:
+        raise ParamError("settle_by", f"{settle_by!r} is not one of {', '.join(SETTLES)}",
+                         'give settle_by="continuation" (the default) or "descent"')
     boom = build(p, states, resolution, strip_links=strip_links, wall_contact=wall_contact, vertex_web=vertex_web)
     m = boom.model
     if not annealed:
@@ -140,10 +160,11 @@ def deploy(p: Params, states, resolution: int = DEFAULT_RESOLUTION, annealed: bo
             raise GeometryError("the folded and the deployed model do not share their crease walls")
         m = dataclasses.replace(m, stop_angle=np.maximum(m.stop_angle, _wrap(stop_folds(folded.model, folded.model.x0))))
     held = np.setdiff1d(m.fixed, 3 * boom.top + 2) if free_top else np.union1d(m.fixed, 3 * boom.top + 2)
-    u = relax(m, start, target, held, boom.states)
     model = dataclasses.replace(m, hinge_rest=target)
-    settle = float(np.mean(u[3 * boom.top + 2]))
-    return Deployed(dataclasses.replace(boom, model=model), u, True, settle)
+    floor = strip_floor(dataclasses.replace(boom, model=model)) if settle_by == "descent" else None
+    u, held_fraction = relax(m, start, target, held, boom.states, descend_floor=floor)
+    sank = float(np.mean(u[3 * boom.top + 2]))
+    return Deployed(dataclasses.replace(boom, model=model), u, True, sank, held_fraction)
 
 
 def forget_deployed() -> None:
@@ -151,7 +172,8 @@ def forget_deployed() -> None:
     deploy.cache_clear()
 
 
-def relax(m: Model, start: np.ndarray, target: np.ndarray, held: np.ndarray, states=()) -> np.ndarray:
+def relax(m: Model, start: np.ndarray, target: np.ndarray, held: np.ndarray, states=(),
+          descend_floor: TriangleFloor | None = None) -> tuple[np.ndarray, float]:
     """The equilibrium of ``m`` with its hinges' rests turned from ``start`` to ``target``, DOFs ``held``.
 
     A continuation from the stress-free state (u = 0 at the rests ``start``), each step Newton with
@@ -162,12 +184,17 @@ def relax(m: Model, start: np.ndarray, target: np.ndarray, held: np.ndarray, sta
         start, target: (H,) the hinges' rest angles at the start and at the end, rad.
         held: the DOFs held at zero.
         states: the boom's states, for the error's message.
+        descend_floor: where a continuation step of ``MIN_RAMP`` fails, descend at the whole prestress
+            from the last stable state to the nearest stable one (``contact.minimize``, this floor on
+            the strips' triangles), instead of giving up; None (default) gives up.
 
     Returns:
-        (3N,) the relaxed displacements, mm.
+        (3N,) the relaxed displacements, mm, and the share of the prestress the continuation held (1
+        unless a descent took the rest).
 
     Raises:
-        GeometryError: a continuation step of ``MIN_RAMP`` fails (the state does not hold).
+        GeometryError: a continuation step of ``MIN_RAMP`` fails (the state does not hold), and, given
+            ``descend_floor``, the descent finds no stable state either.
     """
     space = Space(m.n_dofs, free_dofs(dataclasses.replace(m, fixed=held)))
     zero = np.zeros(space.size)
@@ -182,9 +209,17 @@ def relax(m: Model, start: np.ndarray, target: np.ndarray, held: np.ndarray, sta
             continue
         da /= 2  # a continuation step too long for Newton (or past a fold): shorten it
         if da < MIN_RAMP:
+            if descend_floor is not None:
+                # The branch followed loses stability here (a bifurcation, or a fold of the branch):
+                # the state goes on as a pop-in does, downhill to the nearest stable equilibrium.
+                whole = dataclasses.replace(m, hinge_rest=target, fixed=held)
+                landed = minimize(whole, space, u, floor=descend_floor, max_iterations=2000)
+                if landed.converged:
+                    return landed.u, a
             raise GeometryError(f"the deployed state {','.join(states)} does not settle under the "
-                                f"annealing prestress (relaxation stopped at {a:.0%} of it)")
-    return u
+                                f"annealing prestress (relaxation stopped at {a:.0%} of it"
+                                f"{'; no stable state downhill either' if descend_floor is not None else ''})")
+    return u, 1.0
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
