@@ -64,7 +64,8 @@ def test_nylon_initial_stiffness_within_25_percent():
                    "pure-TPU 111 does not settle; the crease walls' contact, opt-in, acts only under the default rest: 80.8 N "
                    "at 1.78 mm but 54.1 N/mm; the base round each vertex as a membrane, opt-in, with the walls: 41.1 N at "
                    "1.84 mm, 27.6 N/mm, but the pure-TPU 111 does not settle on it; at resolution 2 52.1 N at "
-                   "2.89 mm, but 24.4 N/mm and the pure-TPU 111 still does not settle), docs/mechanics.md")
+                   "2.89 mm; with the pure-TPU 111 settled past its branch and E refit on it, every figure in "
+                   "tolerance: opt-in, the sixth_round tests below), docs/mechanics.md")
 def test_nylon_first_peak_within_25_percent():
     doc, m = predicted("table2"), measured("Nylon_Full_expand")
     assert doc["first_limit"]["load_N"] == pytest.approx(m["peak"], rel=0.25)
@@ -87,9 +88,9 @@ def membrane_walls_resolution_2() -> dict:
 
 
 def test_membrane_walls_resolution_2_meets_the_nylon_peak_and_where_it_comes():
-    """The one combination in six rounds whose nylon curve has the test's peak: 52.1 N at 2.89 mm
-    (measured 54.8 N at 2.86 mm); not the default, because the pure-TPU 111 does not settle on it
-    (``test_membrane_walls_resolution_2_does_not_hold_the_pure_tpu_111``)."""
+    """The first combination in six rounds whose nylon curve has the test's peak: 52.1 N at 2.89 mm
+    (measured 54.8 N at 2.86 mm), at the unrefit modulus; the pure-TPU 111 does not settle on it by
+    continuation (``test_membrane_walls_resolution_2_does_not_hold_the_pure_tpu_111_by_continuation``)."""
     doc, m = membrane_walls_resolution_2(), measured("Nylon_Full_expand")
     assert doc["model"]["membranes"] == 21 and doc["model"]["stops"] > 0 and doc["model"]["resolution"] == 2
     assert doc["first_limit"]["load_N"] == pytest.approx(m["peak"], rel=0.25)
