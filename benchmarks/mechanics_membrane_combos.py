@@ -3,7 +3,7 @@ rounds named as holding the pure-TPU 111 (the figures docs/mechanics.md's trials
 
     python benchmarks/mechanics_membrane_combos.py --profile table2 --resolution 2
     python benchmarks/mechanics_membrane_combos.py --profile table2-tpu --facet-contact
-    python benchmarks/mechanics_membrane_combos.py --chart docs/mechanics-membrane.png   # ~90 s of CPU
+    python benchmarks/mechanics_membrane_combos.py --chart docs/mechanics-membrane.png   # ~3 min of CPU
 
 One compression (``loadtests.compression``, 3 modules, 111, ``stroke_mm=3``, annealed) per run, with
 ``vertex_web="membrane"`` and ``wall_contact=True`` and the options given; prints one JSON line: the
@@ -37,6 +37,11 @@ from yoshifab.params import default_params, load_profile, make_params  # noqa: E
 SAMPLES_MM = (0.2, 0.4, 0.6, 1.0, 1.5, 2.0, 2.5, 3.0)
 
 
+#: The TPU modulus refit on the candidate (membrane + walls, resolution 2, settled by descent) by the
+#: fitted figure's procedure, read by ``curves.summary`` (tests/test_mechanics_paper.py recomputes it).
+REFIT_MPA = 24.32
+
+
 def _cpu() -> float:
     r = resource.getrusage(resource.RUSAGE_SELF)
     return r.ru_utime + r.ru_stime
@@ -47,10 +52,7 @@ def run(profile: str, resolution: int, facet_contact: bool, walls: bool, web: st
         strip_rest: str = "folded", settle_by: str = "continuation") -> dict:
     """One compression's figures (or why it did not run) as a plain dict."""
     p = default_params() if profile == "table2" else make_params(load_profile(profile))
-    if tpu_E is not None:
-        p = dataclasses.replace(p, tpu=dataclasses.replace(p.tpu, youngs_modulus_MPa=tpu_E))
-        if profile == "table2-tpu":  # the pure-TPU profile prints extruder 2 in TPU too
-            p = dataclasses.replace(p, nylon=dataclasses.replace(p.nylon, youngs_modulus_MPa=tpu_E))
+    p = _with_tpu_E(p, tpu_E)
     row = {"profile": profile, "resolution": resolution, "vertex_web": web, "wall_contact": walls,
            "facet_contact": facet_contact, "tpu_E_MPa": p.tpu.youngs_modulus_MPa, "steps": steps,
            "strip_rest": strip_rest, "settle_by": settle_by}
@@ -78,39 +80,59 @@ def run(profile: str, resolution: int, facet_contact: bool, walls: bool, web: st
     return row
 
 
-#: The nylon + TPU runs the chart draws: (label, resolution, vertex web, walls' contact).
-CHARTED = (("default (bars' web, resolution 1)", 1, "bars", False),
-           ("membrane + walls, resolution 1", 1, "membrane", True),
-           ("membrane + walls, resolution 2", 2, "membrane", True))
+#: The runs the chart draws, for each sample: (label, resolution, vertex web, walls' contact, settle_by,
+#: TPU modulus or None for the profile's).
+CHARTED = (("default (bars' web, resolution 1)", 1, "bars", False, "continuation", None),
+           ("membrane + walls, resolution 1", 1, "membrane", True, "continuation", None),
+           ("membrane + walls, resolution 2", 2, "membrane", True, "continuation", None),
+           ("... settled by descent, E refit 24.3 MPa", 2, "membrane", True, "descent", REFIT_MPA))
+
+
+def _with_tpu_E(p, tpu_E: float | None):
+    if tpu_E is None:
+        return p
+    p = dataclasses.replace(p, tpu=dataclasses.replace(p.tpu, youngs_modulus_MPa=tpu_E))
+    if p.nylon.name.startswith("TPU"):  # the pure-TPU profile prints extruder 2 in TPU too
+        p = dataclasses.replace(p, nylon=dataclasses.replace(p.nylon, youngs_modulus_MPa=tpu_E))
+    return p
 
 
 def chart(out: str) -> None:
-    """The nylon + TPU sample's 3 mm compression, measured (the seven repeats) against ``CHARTED``."""
+    """Both samples' 3 mm compression, measured (the seven repeats) against ``CHARTED``; the pure-TPU
+    sample's membrane runs by continuation do not settle and are left out."""
     import glob
 
     from yoshifab.export.png import figure_png, pyplot
     from yoshifab.mechanics import curves
 
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=110)
+    fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.3), dpi=110)
     data = Path(__file__).resolve().parents[1] / "tests" / "data" / "mechanics"
-    for i, f in enumerate(sorted(glob.glob(str(data / "Nylon_Full_expand_Test_*.csv")))):
-        c = curves.read_curve(f)
-        keep = c.displacement_mm <= 4.0
-        ax.plot(c.displacement_mm[keep], c.load_N[keep], color="0.7", lw=0.8,
-                label="measured (7 repeats)" if i == 0 else None)
-    p = default_params()
-    for (label, res, web, walls), colour in zip(CHARTED, ("#7f8c8d", "#2980b9", "#c0392b")):
-        doc = compression(p, stroke_mm=3.0, resolution=res, vertex_web=web, wall_contact=walls)
-        c, fl = doc["curve"], doc["first_limit"]
-        ax.plot(c["displacement_mm"], c["load_N"], color=colour, lw=1.6,
-                label=f"{label}: {fl['load_N']:.1f} N at {fl['displacement_mm']:.2f} mm" if fl else label)
-    ax.plot([2.86], [54.8], "k*", ms=9, label="measured first peak 54.8 N at 2.86 mm")
-    ax.set_xlabel("plate travel, mm")
-    ax.set_ylabel("load, N")
-    ax.set_title("nylon + TPU, 3 modules, 111: the vertex membrane with the walls' contact", fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left")
+    samples = (("table2", "Nylon_Full_expand", "nylon + TPU", (54.8, 2.86)),
+               ("table2-tpu", "TPU_Full_Expand", "TPU only", (25.6, 2.27)))
+    for ax, (profile, stem, title, (peak, at)) in zip(axes, samples):
+        for i, f in enumerate(sorted(glob.glob(str(data / f"{stem}_Test_*.csv")))):
+            c = curves.read_curve(f)
+            keep = c.displacement_mm <= 4.0
+            ax.plot(c.displacement_mm[keep], c.load_N[keep], color="0.7", lw=0.8,
+                    label="measured (7 repeats)" if i == 0 else None)
+        base = default_params() if profile == "table2" else make_params(load_profile(profile))
+        for (label, res, web, walls, settle_by, tpu_E), colour in zip(CHARTED, ("#7f8c8d", "#2980b9", "#c0392b", "#27ae60")):
+            try:
+                doc = compression(_with_tpu_E(base, tpu_E), stroke_mm=3.0, resolution=res, vertex_web=web,
+                                  wall_contact=walls, settle_by=settle_by)
+            except GeometryError:
+                continue
+            c = doc["curve"]
+            fl = curves.first_peak(np.asarray(c["displacement_mm"]), np.asarray(c["load_N"]))
+            ax.plot(c["displacement_mm"], c["load_N"], color=colour, lw=1.6,
+                    label=f"{label}: {fl['load_N']:.1f} N at {fl['displacement_mm']:.2f} mm" if fl else label)
+        ax.plot([at], [peak], "k*", ms=9, label=f"measured first peak {peak} N at {at} mm")
+        ax.set_xlabel("plate travel, mm")
+        ax.set_ylabel("load, N")
+        ax.set_title(f"{title}, 3 modules, 111 (first peaks by the data's rule)", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6.5, loc="upper left")
     fig.tight_layout()
     Path(out).write_bytes(figure_png(fig))
 
