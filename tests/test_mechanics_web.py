@@ -182,6 +182,55 @@ def test_vertex_web_is_checked():
         build(default_params(), ("111",) * 3, vertex_web="plate")
 
 
+class _Reached(Exception):
+    """Raised by a stand-in solver to hand back what the test under it was given."""
+
+
+def test_compression_hands_its_model_options_on_to_the_model(monkeypatch):
+    """``compression``'s ``vertex_web``, ``wall_contact`` and ``facet_contact`` reach the model the plate
+    presses (the stroke itself stood in for, stress free: only what it is handed is looked at)."""
+    from yoshifab.mechanics import loadtests
+
+    def grab(model, *args, **kwargs):
+        raise _Reached(model)
+
+    monkeypatch.setattr(loadtests, "plate_stroke", grab)
+    p = default_params()
+
+    def model_of(**options):
+        with pytest.raises(_Reached) as got:
+            loadtests.compression(p, "110,110,110", stroke_mm=0.1, annealed=False, **options)
+        return got.value.args[0]
+
+    plain = model_of()
+    assert len(plain.webs) == 0 and len(plain.stops) == 0
+    membrane = model_of(vertex_web="membrane")
+    assert len(membrane.webs) == 21 and len(membrane.stops) == 0     # a membrane at each of the 21 vertices
+    walls = model_of(wall_contact=True)
+    assert len(walls.webs) == 0 and len(walls.stops) == 66           # one stop per interior crease segment
+    faces = model_of(facet_contact=True)
+    assert len(faces.stops) == 9                                      # per folded rhombus: 2 strip segments + apex
+    both = model_of(vertex_web="membrane", wall_contact=True, facet_contact=True)
+    assert len(both.webs) == 21 and len(both.stops) == 66 + 9
+
+
+def test_bending_hands_the_vertex_web_on_to_the_rig(monkeypatch):
+    import importlib
+
+    bending = importlib.import_module("yoshifab.mechanics.bending")  # the module, not the function
+
+    def grab(*args, **kwargs):
+        raise _Reached(kwargs)
+
+    monkeypatch.setattr(bending, "deploy", grab)
+    with pytest.raises(_Reached) as got:
+        bending.bending(default_params(), "111", "valley", vertex_web="membrane", wall_contact=True)
+    assert got.value.args[0]["vertex_web"] == "membrane" and got.value.args[0]["wall_contact"] is True
+    with pytest.raises(_Reached) as got:
+        bending.bending(default_params(), "111", "valley")
+    assert got.value.args[0]["vertex_web"] == "bars" and got.value.args[0]["wall_contact"] is False
+
+
 def test_a_patch_is_no_stiffer_than_a_uniform_strain_allows(boom):
     """The condensed stiffness is the least energy over the patch's motions with the strip ends given:
     moved as a uniform dilation (an admissible field: the panels' edges and the strips' end lines carry
@@ -210,3 +259,39 @@ def test_the_pure_tpu_111_does_not_hold_the_annealing_prestress_on_the_membrane(
     # The nylon + TPU sample holds it.
     dep = deploy(default_params(), ("111",) * 3, vertex_web="membrane")
     assert dep.settle_mm < 0
+
+
+def test_settle_by_is_checked_and_changes_nothing_where_the_continuation_holds():
+    from yoshifab.mechanics.prestress import deploy
+
+    with pytest.raises(ParamError, match="settle_by"):
+        deploy(default_params(), ("111",) * 3, settle_by="jump")
+    plain = deploy(default_params(), ("111",) * 3)
+    descent = deploy(default_params(), ("111",) * 3, settle_by="descent")
+    assert plain.held_fraction == descent.held_fraction == 1.0
+    assert np.array_equal(plain.u, descent.u)
+
+
+@pytest.mark.slow
+def test_the_pure_tpu_111_on_the_membrane_lands_in_a_stable_111_past_its_branch():
+    """The sixth round's finding (docs/mechanics.md): where the continuation's symmetric branch loses
+    stability (~49 % of the prestress), a stable equilibrium at the whole prestress lies downhill, and it
+    is still a 111 (every module within 1 mm of its kinematic height), not a folded boom."""
+    from yoshifab.mechanics.elements import free_dofs
+    from yoshifab.mechanics.newton import Space
+    from yoshifab.mechanics.prestress import deploy
+    from yoshifab.params import load_profile, make_params
+
+    p = make_params(load_profile("table2-tpu"))
+    dep = deploy(p, ("111",) * 3, vertex_web="membrane", wall_contact=True, settle_by="descent")
+    assert 0.3 < dep.held_fraction < 0.7
+    m = dep.boom.model
+    _, f, K = internal(m, np.asarray(dep.u))
+    free = free_dofs(m)                                               # the top ring stands free along z
+    assert 3 * dep.boom.top[0] + 2 in free
+    assert np.abs(f[free]).max() < 1e-5 * np.abs(f).max() + 1e-6    # an equilibrium
+    assert Space(m.n_dofs, free).factorize(K).negative == 0           # a stable one
+    x = m.x0 + dep.u.reshape(-1, 3)
+    height = x[dep.boom.top, 2].mean() - x[dep.boom.bottom, 2].mean()
+    kinematic = m.x0[dep.boom.top, 2].mean() - m.x0[dep.boom.bottom, 2].mean()
+    assert 0 < kinematic - height < 3.0                               # settled a little, still a 111
