@@ -64,3 +64,23 @@ def test_sweep_mechanics_columns_are_the_model_at_the_base(tmp_path):
 def test_sweep_mechanics_needs_metrics_only(tmp_path):
     r = runner.invoke(app, ["sweep", "--vary", "t1=0.5,0.6", "--mechanics", "--out", str(tmp_path)])
     assert r.exit_code == 2 and "metrics-only" in r.stderr
+
+
+def test_the_model_is_chosen_by_name_with_its_own_fitted_modulus():
+    """--model membrane: the sixth round's keywords and its refit modulus on every TPU layer (the
+    pure-TPU profile's facets too); an unknown name or a model the linear table is not built on is
+    exit 2 with the fix."""
+    from yoshifab.mechanics.presets import PRESETS, preset
+    from yoshifab.params import default_params, load_profile, make_params
+
+    p = default_params()
+    assert preset(p, "bars") == (p, {})
+    q, options = preset(p, "membrane")
+    assert options == {"resolution": 2, "vertex_web": "membrane", "wall_contact": True, "settle_by": "descent"}
+    assert q.tpu.youngs_modulus_MPa == PRESETS["membrane"].tpu_E_MPa and q.nylon == p.nylon
+    t = make_params(load_profile("table2-tpu"))
+    qt, _ = preset(t, "membrane")
+    assert qt.tpu.youngs_modulus_MPa == qt.nylon.youngs_modulus_MPa == PRESETS["membrane"].tpu_E_MPa
+    for args in (["--test", "compression", "--model", "finest"], ["--test", "stiffness", "--model", "membrane"]):
+        r = runner.invoke(app, ["mechanics", *args, "--out", "/nonexistent/o"])
+        assert r.exit_code == 2 and "model" in r.stderr and "fix" in r.stderr, r.output

@@ -215,3 +215,13 @@ def test_stiffness_table_has_every_state():
     doc = loadtests.stiffness(default_params())
     assert sorted(doc["states"]) == [f"{i:03b}" for i in range(8)]
     assert doc["states"]["111"]["axial_N_per_mm"] > doc["states"]["000"]["axial_N_per_mm"]
+
+
+def test_the_membrane_model_carries_the_modulus_refit_on_it():
+    """``yoshifab mechanics --model membrane`` runs the sixth round's candidate at its own fit of the one
+    figure: the preset's modulus is the refit this file makes (same procedure, same files)."""
+    from yoshifab.mechanics.presets import PRESETS, preset
+
+    assert PRESETS["membrane"].tpu_E_MPa == pytest.approx(sixth_round_fitted_E(), rel=0.005)
+    p, options = preset(default_params(), "membrane")
+    assert options == {"resolution": 2, "vertex_web": "membrane", "wall_contact": True, "settle_by": "descent"}

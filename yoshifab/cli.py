@@ -312,8 +312,8 @@ def mechanics(
                                                     "displacement_mm,load_N")] = None,
     profile: Annotated[str, typer.Option(help="design profile (table2-tpu: facets printed in TPU)")] = "table2",
     set_: Sets = [],
-    out: Annotated[Optional[Path], typer.Option(help="write mechanics.json, curve.csv, curve.png here "
-                                                "(default out/mechanics-TEST)")] = None,
+    model: Annotated[str, typer.Option(help="bars (fast) or membrane (both compression peaks; slow)")] = "bars",
+    out: Annotated[Optional[Path], typer.Option(help="write here (default out/mechanics-TEST)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print mechanics.json's document")] = False,
 ) -> None:
     """The paper's load tests predicted from the printed layers (a bar-and-hinge model)."""
@@ -325,7 +325,7 @@ def mechanics(
     with console.delayed_progress(f"mechanics: {test}", enabled=not as_json, delay_s=0.0) as progress:
         doc, files = run_test(make_params(load_profile(profile), parse_overrides(set_, modules=modules)), test,
                               states=states, center=center, load=load, span_mm=span, stroke_mm=stroke,
-                              compare_csv=compare, progress=progress)
+                              compare_csv=compare, progress=progress, model=model)
     written = _write(folder, files)
     if as_json:
         typer.echo(files["mechanics.json"].decode(), nl=False)

@@ -1,0 +1,64 @@
+"""The mechanics models a load test can be run on, by name (``yoshifab mechanics --model``).
+
+A model is its elements and how its prestress is settled, and the one fitted figure fitted on it:
+the TPU's modulus, fitted on the pure-TPU sample's data by the same procedure for every model
+(``documents.FITTED``), since its value depends on the model it is fitted on. ``bars`` is the default
+(resolution 1, the bars' web round each vertex: every linear figure, sweep and benchmark uses it; the
+nylon sample's first peak is missed on it). ``membrane`` is the sixth round's (docs/mechanics.md): the
+vertex membrane, the walls' contact, resolution 2, the prestress settled past the relaxation's branch by
+a descent, E refit on it — both compression samples within the brief's tolerances, but ~40 s of CPU for
+3 mm, and its bending order broken on the valley (2 pop-out 1.46 < 000 1.70 N/mm), so not the default.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from ..errors import ParamError
+from ..params import Params
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A named model: the keywords ``compression`` and ``bending`` take, and its fitted modulus.
+
+    Attributes:
+        options: the load tests' model keywords (``resolution``, ``vertex_web``, ``wall_contact``,
+            ``settle_by``).
+        tpu_E_MPa: the TPU's modulus fitted on this model (None: the profile's, fitted on ``bars``).
+    """
+
+    options: dict
+    tpu_E_MPa: float | None = None
+
+
+PRESETS = {
+    "bars": Preset({}),
+    # E = 17.1 x 18.97 / 13.34 (the seven repeats' initial stiffness over this model's at 17.1 MPa, both
+    # read by curves.summary): tests/test_mechanics_paper.py's sixth_round tests refit it and hold it.
+    "membrane": Preset({"resolution": 2, "vertex_web": "membrane", "wall_contact": True, "settle_by": "descent"},
+                       tpu_E_MPa=24.32),
+}
+
+
+def preset(p: Params, name: str) -> tuple[Params, dict]:
+    """``p`` with the model ``name``'s fitted modulus (on every TPU layer: the pure-TPU profile prints
+    its facets in TPU too), and the keywords to run the load test with.
+
+    Raises:
+        ParamError: an unknown model.
+    """
+    if name not in PRESETS:
+        raise ParamError("model", f"{name!r} is not a model", f"use one of {', '.join(PRESETS)}")
+    m = PRESETS[name]
+    if m.tpu_E_MPa is None:
+        return p, dict(m.options)
+    tpu_E = p.tpu.youngs_modulus_MPa
+    p = dataclasses.replace(p, tpu=dataclasses.replace(p.tpu, youngs_modulus_MPa=m.tpu_E_MPa))
+    if p.nylon.youngs_modulus_MPa == tpu_E and p.nylon.name.startswith("TPU"):
+        p = dataclasses.replace(p, nylon=dataclasses.replace(p.nylon, youngs_modulus_MPa=m.tpu_E_MPa))
+    return p, dict(m.options)
+
+
+__all__ = ["PRESETS", "Preset", "preset"]
