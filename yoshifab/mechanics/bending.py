@@ -286,7 +286,7 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
         (``angle_rad``, ``moment_Nmm``), ``first_limit`` and ``snap_throughs``.
     """
     if not (isinstance(deflection_mm, (int, float)) and deflection_mm > 0):
-        raise ParamError("deflection_mm", f"{deflection_mm!r} must be > 0", "give deflection_mm=3")
+        raise ParamError("deflection_mm", f"{deflection_mm!r} must be > 0", "give deflection_mm=4 (the default)")
     t0 = time.perf_counter()
     r = rig(p, center_state, load_side, span_mm, resolution, annealed, wall_contact, facet_contact, vertex_web,
             settle_by)

@@ -281,7 +281,7 @@ def build(p: Params, states, resolution: int = DEFAULT_RESOLUTION, imperfection_
             (``Stack.wall_contact``; ``elements.Model``'s stops). Off by default: docs/mechanics.md
             says what it changes and why it is not the default.
         vertex_web: the base round each vertex: "bars" (default: a bar ``E t3 d / gap`` between every two
-            strip ends there) or "membrane" (``web.vertex_bars``: the base's outline less its relief
+            strip ends there) or "membrane" (``web.vertex_membrane``: the base's outline less its relief
             holes as plane-stress triangles, condensed onto the strip ends).
     """
     from ..errors import ParamError
