@@ -212,6 +212,10 @@ def test_boom_compression_never_pulls_and_keeps_its_first_peak():
     peak = ref or {"load_N": float(old.load_N[i]), "displacement_mm": float(old.displacement_mm[i])}
     assert doc["first_limit"]["load_N"] == pytest.approx(peak["load_N"], rel=1e-6)
     assert doc["first_limit"]["displacement_mm"] == pytest.approx(peak["displacement_mm"], rel=1e-6)
+    # Read by the data's rule (the first drop of 3 % or 0.5 N), the same peak at its sampled step.
+    assert doc["first_peak"] == doc["snap_throughs"][0]
+    assert doc["first_peak"]["load_N"] == pytest.approx(doc["first_limit"]["load_N"], rel=0.02)
+    assert doc["first_peak"]["displacement_mm"] == pytest.approx(doc["first_limit"]["displacement_mm"], abs=0.1)
     F = np.asarray(doc["curve"]["load_N"])
     assert F.min() >= -1e-9 * F.max()
     assert doc["jumps"] and doc["jumps"][0]["to_load_N"] == pytest.approx(0.0, abs=1e-9)

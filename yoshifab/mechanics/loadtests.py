@@ -158,6 +158,9 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
         "fitted": {**FITTED, "value_MPa": p.tpu.youngs_modulus_MPa},
         "initial_stiffness_N_per_mm": k0,
         "first_limit": first,
+        # The first peak read by the rule the measured curves are (``curves.first_peak``: the first
+        # drop of 3 % or 0.5 N), which passes a limit whose drop is a ripple.
+        "first_peak": pops[0] if pops else None,
         "snap_throughs": pops,
         "jumps": [{k: float(v) for k, v in j.items() if k != "step"} for j in path.jumps],
         "last_pop_in_mm": pops[-1]["displacement_mm"] if pops else None,
@@ -207,15 +210,17 @@ def compare(document: dict, measured_csv_path: str | Path) -> dict:
     Returns:
         ``{"measured": {...}, "predicted": {...}, "difference": {name: predicted - measured, ...},
         "relative": {name: (predicted - measured) / measured}}`` for the initial stiffness, the first
-        peak's load and displacement and the number of snap-throughs.
+        limit's and the first peak's (by the data's rule) load and displacement, the number of snap-throughs.
     """
     c = curves.read_curve(measured_csv_path)
     meas = curves.summary(c.displacement_mm, c.load_N)
 
     def figures(doc):
         fl = doc.get("first_limit") or {}
+        fp = doc.get("first_peak", fl) or {}   # a measured curve's first limit is its first peak
         return {"initial_stiffness_N_per_mm": doc.get("initial_stiffness_N_per_mm"),
                 "first_limit_load_N": fl.get("load_N"), "first_limit_displacement_mm": fl.get("displacement_mm"),
+                "first_peak_load_N": fp.get("load_N"), "first_peak_displacement_mm": fp.get("displacement_mm"),
                 "snap_throughs": len(doc.get("snap_throughs") or [])}
 
     pm, pp = figures(meas), figures(document)
