@@ -42,6 +42,10 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
+#: A 3 x 3 symmetric block's entry (p, q) as one of its six distinct ones (00 01 02 11 12 22).
+_SYM6 = np.array([[0, 1, 2], [1, 3, 4], [2, 4, 5]])
+_SYM_P, _SYM_Q = np.array([0, 0, 0, 1, 1, 2]), np.array([0, 1, 2, 1, 2, 2])
+
 #: The most nodes a membrane element has (a vertex's strip ends; fewer are padded with its first node).
 WEB_NODES = 8
 
@@ -175,6 +179,29 @@ class Model:
         return slot.reshape(-1), (keys % self.n_dofs).astype(np.int32), indptr.astype(np.int32)
 
 
+    @cached_property
+    def _assembly(self) -> tuple[sp.csr_array, np.ndarray]:
+        # The tangent's data as one sparse product ``S @ v`` of the elements' values ``v``: a bar's
+        # block [[K, -K], [-K, K]] is its 3 x 3 ``K``'s six distinct entries (each put into the 36
+        # slots it fills, with its sign), every other element's block entry by entry. S's rows
+        # (the CSR slots) hold their entries in element order, so each slot sums the same numbers in
+        # the same order as a bincount over the full blocks did: the same bits, a sixth of the bars'
+        # values to build. Returns (S, the force's DOFs in the order ``internal`` lists the forces).
+        slot, indices, _ = self._pattern
+        nb = len(self.bars)
+        r1, p, r2, q = np.unravel_index(np.arange(36), (2, 3, 2, 3))
+        sym = _SYM6[p, q]
+        bar_col = (6 * np.arange(nb)[:, None] + sym).ravel()
+        bar_sign = np.tile(np.where(r1 == r2, 1.0, -1.0), nb)
+        rest = len(slot) - 36 * nb
+        cols = np.r_[bar_col, 6 * nb + np.arange(rest)]
+        signs = np.r_[bar_sign, np.ones(rest)]
+        S = sp.csr_array((signs, (slot, cols)), shape=(len(indices), 6 * nb + rest))
+        S.sort_indices()
+        bd, hd, sd, wd = self._element_dofs
+        return S, np.concatenate([bd.ravel(), hd.ravel(), sd.ravel(), wd.ravel()])
+
+
 def free_dofs(model: Model) -> np.ndarray:
     """The DOF indices not held by ``model.fixed``, ascending."""
     mask = np.ones(model.n_dofs, dtype=bool)
@@ -215,14 +242,52 @@ def mesh_bars_hinges(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return bars, hinges
 
 
-def _cross_matrix(v: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) matrices [v]x with [v]x w = v x w."""
-    z = np.zeros(v.shape[:-1])
-    return np.stack([
-        np.stack([z, -v[..., 2], v[..., 1]], -1),
-        np.stack([v[..., 2], z, -v[..., 0]], -1),
-        np.stack([-v[..., 1], v[..., 0], z], -1),
-    ], -2)
+def _cross(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """(n, 3) row-wise ``p x q``, written out: ``np.cross`` spends most of its time on axis handling
+    for arrays this small (a few hundred rows), and gives the same bits (the same products and sums)."""
+    p0, p1, p2 = p[:, 0], p[:, 1], p[:, 2]
+    q0, q1, q2 = q[:, 0], q[:, 1], q[:, 2]
+    out = np.empty(p.shape)
+    out[:, 0] = p1 * q2 - p2 * q1
+    out[:, 1] = p2 * q0 - p0 * q2
+    out[:, 2] = p0 * q1 - p1 * q0
+    return out
+
+
+def _dot(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """(n,) row-wise ``p . q``, summed in the order ``einsum("ij,ij->i")`` sums three terms (its
+    unrolled loop adds the first and third first): the same bits, so a path is not moved by rounding."""
+    return (p[:, 0] * q[:, 0] + p[:, 2] * q[:, 2]) + p[:, 1] * q[:, 1]
+
+
+def _norm(p: np.ndarray) -> np.ndarray:
+    """(n,) row-wise ``|p|``, summed in ``np.linalg.norm(p, axis=1)``'s order (the same bits)."""
+    return np.sqrt((p[:, 0] * p[:, 0] + p[:, 1] * p[:, 1]) + p[:, 2] * p[:, 2])
+
+
+def _cross_table() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Where the entries of m's and n's Jacobians come from: columns of ``[0, a, b, c, b - a, b - c]``
+    (16 columns, 0 a zero) and their signs, for ``(Dm, Dn)`` (3 x 12 each, blocks x_i, x_j, x_k, x_l).
+
+    With a = x_i - x_j, b = x_k - x_j, c = x_k - x_l, ``m = a x b`` has the blocks -[b]x, [b - a]x,
+    [a]x, 0 and ``n = b x c`` 0, [c]x, [b - c]x, -[b]x (``[v]x w = v x w``): the same numbers the
+    product with constant selection matrices gives (its sums add exact zeros), by one gather."""
+    def blocks(vectors, signs):
+        idx, sgn = np.zeros((3, 12), np.int64), np.zeros((3, 12))
+        for block, (v, s) in enumerate(zip(vectors, signs)):
+            if v is None:
+                continue
+            base = 1 + 3 * v
+            # [v]x = [[0, -v2, v1], [v2, 0, -v0], [-v1, v0, 0]]
+            for r, col, comp, sign in ((0, 1, 2, -1), (0, 2, 1, 1), (1, 0, 2, 1), (1, 2, 0, -1), (2, 0, 1, -1),
+                                       (2, 1, 0, 1)):
+                idx[r, 3 * block + col], sgn[r, 3 * block + col] = base + comp, sign * s
+        return idx, sgn
+    a, b, c, ba, bc = range(5)
+    return (*blocks((b, ba, a, None), (-1, 1, 1, 0)), *blocks((None, c, bc, b), (0, 1, 1, -1)))
+
+
+_DM_IDX, _DM_SIGN, _DN_IDX, _DN_SIGN = _cross_table()
 
 
 def _vectors(x: np.ndarray, hinges: np.ndarray):
@@ -230,16 +295,21 @@ def _vectors(x: np.ndarray, hinges: np.ndarray):
     a = x[i] - x[j]
     b = x[k] - x[j]
     c = x[k] - x[l]
-    return a, b, c, np.cross(a, b), np.cross(b, c)
+    return a, b, c, _cross(a, b), _cross(b, c)
+
+
+def _angles(m: np.ndarray, n: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """The dihedral angle from the wings' normals ``m``, ``n`` and the vector ``c`` (``dihedral``)."""
+    cos = _dot(m, n) / (_norm(m) * _norm(n))
+    eta = np.where(_dot(m, c) < 0.0, -1.0, 1.0)
+    return np.mod(eta * np.arccos(np.clip(cos, -1.0, 1.0)), 2.0 * np.pi)
 
 
 def dihedral(x: np.ndarray, hinges: np.ndarray) -> np.ndarray:
     """(H,) dihedral angle of each hinge at node positions ``x``, rad, in [0, 2 pi); pi is flat."""
     hinges = np.asarray(hinges, dtype=np.int64).reshape(-1, 4)
-    a, b, c, m, n = _vectors(np.asarray(x, dtype=float), hinges)
-    cos = np.einsum("ij,ij->i", m, n) / (np.linalg.norm(m, axis=1) * np.linalg.norm(n, axis=1))
-    eta = np.where(np.einsum("ij,ij->i", m, c) < 0.0, -1.0, 1.0)
-    return np.mod(eta * np.arccos(np.clip(cos, -1.0, 1.0)), 2.0 * np.pi)
+    _, _, c, m, n = _vectors(np.asarray(x, dtype=float), hinges)
+    return _angles(m, n, c)
 
 
 def dihedral_derivatives(x: np.ndarray, hinges: np.ndarray, hessian: bool = True):
@@ -256,13 +326,12 @@ def dihedral_derivatives(x: np.ndarray, hinges: np.ndarray, hessian: bool = True
     """
     x = np.asarray(x, dtype=float)
     hinges = np.asarray(hinges, dtype=np.int64).reshape(-1, 4)
-    theta = dihedral(x, hinges)
     a, b, c, m, n = _vectors(x, hinges)
+    theta = _angles(m, n, c)
     h = len(hinges)
-    dot = lambda p, q: np.einsum("ij,ij->i", p, q)  # noqa: E731 - a row-wise dot, used a dozen times
-    mm, nn, bb = dot(m, m), dot(n, n), dot(b, b)
+    mm, nn, bb = _dot(m, m), _dot(n, n), _dot(b, b)
     lb = np.sqrt(bb)
-    A, B = dot(a, b) / bb, dot(c, b) / bb
+    A, B = _dot(a, b) / bb, _dot(c, b) / bb
     gi = (lb / mm)[:, None] * m
     gl = -(lb / nn)[:, None] * n
     gj = (A - 1.0)[:, None] * gi - B[:, None] * gl
@@ -271,24 +340,26 @@ def dihedral_derivatives(x: np.ndarray, hinges: np.ndarray, hessian: bool = True
     if not hessian:
         return theta, grad, None
 
-    # Jacobians (3 x 12) of a, b, c with respect to (x_i, x_j, x_k, x_l): constant selection blocks.
-    eye, zero = np.eye(3), np.zeros((3, 3))
-    Da = np.hstack([eye, -eye, zero, zero])
-    Db = np.hstack([zero, -eye, eye, zero])
-    Dc = np.hstack([zero, zero, eye, -eye])
-    # m = a x b = -[b]x a + [a]x b; n = b x c = -[c]x b + [b]x c.
-    Dm = -_cross_matrix(b) @ Da + _cross_matrix(a) @ Db                    # (H, 3, 12)
-    Dn = -_cross_matrix(c) @ Db + _cross_matrix(b) @ Dc
-    Dlb = (b @ Db) / lb[:, None]                                            # (H, 12)
-    Dmm = 2.0 * np.einsum("hi,hij->hj", m, Dm)
-    Dnn = 2.0 * np.einsum("hi,hij->hj", n, Dn)
+    # The Jacobians (3 x 12) of m = a x b and n = b x c, gathered (_cross_table).
+    ba, bc = b - a, b - c
+    zero = np.zeros((h, 3))
+    W = np.concatenate([zero[:, :1], a, b, c, ba, bc], axis=1)             # (H, 16), see _cross_table
+    Dm = W[:, _DM_IDX] * _DM_SIGN                                           # (H, 3, 12)
+    Dn = W[:, _DN_IDX] * _DN_SIGN
+    bDb = np.concatenate([zero, -b, b, zero], axis=1)                      # b^T d b / dx, (H, 12)
+    Dlb = bDb / lb[:, None]
+    # d|m|^2 = 2 m^T Dm, and m^T [v]x = (m x v)^T: six cross products in one call.
+    mx = _cross(np.concatenate([m, m, m, n, n, n]), np.concatenate([b, ba, a, c, bc, b])).reshape(6, h, 3)
+    Dmm = 2.0 * np.concatenate([-mx[0], mx[1], mx[2], zero], axis=1)
+    Dnn = 2.0 * np.concatenate([zero, mx[3], mx[4], -mx[5]], axis=1)
     outer = lambda p, q: p[:, :, None] * q[:, None, :]  # noqa: E731 - (H,3) x (H,12) -> (H,3,12)
     # g_i = |b| m / |m|^2 and g_l = -|b| n / |n|^2 by the product rule.
     Dgi = (outer(m, Dlb) + lb[:, None, None] * Dm) / mm[:, None, None] - outer(gi, Dmm / mm[:, None])
     Dgl = -(outer(n, Dlb) + lb[:, None, None] * Dn) / nn[:, None, None] - outer(gl, Dnn / nn[:, None])
-    Dbb = 2.0 * (b @ Db)
-    DA = ((b @ Da) + (a @ Db)) / bb[:, None] - (A / bb)[:, None] * Dbb
-    DB = ((b @ Dc) + (c @ Db)) / bb[:, None] - (B / bb)[:, None] * Dbb
+    Dbb = 2.0 * bDb
+    # d(a.b) = b^T da + a^T db, d(c.b) = b^T dc + c^T db, block by block.
+    DA = np.concatenate([b, -b - a, a, zero], axis=1) / bb[:, None] - (A / bb)[:, None] * Dbb
+    DB = np.concatenate([zero, -c, b + c, -b], axis=1) / bb[:, None] - (B / bb)[:, None] * Dbb
     Dgj = outer(gi, DA) + (A - 1.0)[:, None, None] * Dgi - outer(gl, DB) - B[:, None, None] * Dgl
     Dgk = outer(gl, DB) + (B - 1.0)[:, None, None] * Dgl - outer(gi, DA) - A[:, None, None] * Dgi
     hess = np.concatenate([Dgi, Dgj, Dgk, Dgl], axis=1).reshape(h, 12, 12)
@@ -373,7 +444,6 @@ def internal(model: Model, u: np.ndarray) -> tuple[float, np.ndarray, sp.csr_arr
     u = np.asarray(u, dtype=float).reshape(-1)
     ndof = model.n_dofs
     x = model.x0 + u.reshape(-1, 3)
-    bar_dofs, hinge_dofs, stop_dofs, web_dofs = model._element_dofs
     energy = 0.0
     fvals, kvals = [], []
 
@@ -387,12 +457,11 @@ def internal(model: Model, u: np.ndarray) -> tuple[float, np.ndarray, sp.csr_arr
         energy += 0.5 * float(np.dot(model.bar_k, stretch**2))
         fq = t[:, None] * e
         fvals.append(np.concatenate([-fq, fq], axis=1).ravel())
-        # k e e^T + (t / L)(I - e e^T): material plus geometric stiffness, in a [[K, -K], [-K, K]] block.
-        ee = e[:, :, None] * e[:, None, :]
-        kb = (model.bar_k - t / L)[:, None, None] * ee + (t / L)[:, None, None] * np.eye(3)
-        block = np.empty((len(kb), 2, 3, 2, 3))
-        block[:, 0, :, 0], block[:, 1, :, 1], block[:, 0, :, 1], block[:, 1, :, 0] = kb, kb, -kb, -kb
-        kvals.append(block.ravel())
+        # k e e^T + (t / L)(I - e e^T): material plus geometric stiffness, the six distinct entries of
+        # the 3 x 3 K of the bar's [[K, -K], [-K, K]] block (``Model._assembly`` spreads them).
+        kb = (model.bar_k - t / L)[:, None] * (e[:, _SYM_P] * e[:, _SYM_Q])
+        kb[:, [0, 3, 5]] += (t / L)[:, None]
+        kvals.append(kb.ravel())
 
     if len(model.hinges):
         theta, grad, hess = dihedral_derivatives(x, model.hinges)
@@ -416,10 +485,9 @@ def internal(model: Model, u: np.ndarray) -> tuple[float, np.ndarray, sp.csr_arr
         fvals.append(f_web)
         kvals.append(k_web)
 
-    slot, indices, indptr = model._pattern
-    dofs = np.concatenate([bar_dofs.ravel(), hinge_dofs.ravel()] + ([stop_dofs.ravel()] if len(model.stops) else [])
-                          + ([web_dofs.ravel()] if len(model.webs) else []))
+    _, indices, indptr = model._pattern
+    S, dofs = model._assembly
     force = np.bincount(dofs, weights=np.concatenate(fvals), minlength=ndof) if fvals else np.zeros(ndof)
-    data = np.bincount(slot, weights=np.concatenate(kvals), minlength=len(indices)) if kvals else np.zeros(0)
+    data = S @ np.concatenate(kvals) if kvals else np.zeros(0)
     K = sp.csr_array((data, indices, indptr), shape=(ndof, ndof))
     return energy, force, K
