@@ -50,7 +50,7 @@ _SYM_P, _SYM_Q = np.array([0, 0, 0, 1, 1, 2]), np.array([0, 1, 2, 1, 2, 2])
 WEB_NODES = 8
 
 __all__ = ["Model", "bar_lengths", "energy", "dihedral", "dihedral_derivatives", "free_dofs", "internal", "mesh_bars_hinges",
-           "stop_folds"]
+           "rows_cross", "rows_dot", "rows_norm", "stop_folds"]
 
 
 @dataclass(frozen=True)
@@ -242,7 +242,7 @@ def mesh_bars_hinges(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return bars, hinges
 
 
-def _cross(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+def rows_cross(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """(n, 3) row-wise ``p x q``, written out: ``np.cross`` spends most of its time on axis handling
     for arrays this small (a few hundred rows), and gives the same bits (the same products and sums)."""
     p0, p1, p2 = p[:, 0], p[:, 1], p[:, 2]
@@ -254,13 +254,13 @@ def _cross(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     return out
 
 
-def _dot(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+def rows_dot(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """(n,) row-wise ``p . q``, summed in the order ``einsum("ij,ij->i")`` sums three terms (its
     unrolled loop adds the first and third first): the same bits, so a path is not moved by rounding."""
     return (p[:, 0] * q[:, 0] + p[:, 2] * q[:, 2]) + p[:, 1] * q[:, 1]
 
 
-def _norm(p: np.ndarray) -> np.ndarray:
+def rows_norm(p: np.ndarray) -> np.ndarray:
     """(n,) row-wise ``|p|``, summed in ``np.linalg.norm(p, axis=1)``'s order (the same bits)."""
     return np.sqrt((p[:, 0] * p[:, 0] + p[:, 1] * p[:, 1]) + p[:, 2] * p[:, 2])
 
@@ -295,13 +295,13 @@ def _vectors(x: np.ndarray, hinges: np.ndarray):
     a = x[i] - x[j]
     b = x[k] - x[j]
     c = x[k] - x[l]
-    return a, b, c, _cross(a, b), _cross(b, c)
+    return a, b, c, rows_cross(a, b), rows_cross(b, c)
 
 
 def _angles(m: np.ndarray, n: np.ndarray, c: np.ndarray) -> np.ndarray:
     """The dihedral angle from the wings' normals ``m``, ``n`` and the vector ``c`` (``dihedral``)."""
-    cos = _dot(m, n) / (_norm(m) * _norm(n))
-    eta = np.where(_dot(m, c) < 0.0, -1.0, 1.0)
+    cos = rows_dot(m, n) / (rows_norm(m) * rows_norm(n))
+    eta = np.where(rows_dot(m, c) < 0.0, -1.0, 1.0)
     return np.mod(eta * np.arccos(np.clip(cos, -1.0, 1.0)), 2.0 * np.pi)
 
 
@@ -329,9 +329,9 @@ def dihedral_derivatives(x: np.ndarray, hinges: np.ndarray, hessian: bool = True
     a, b, c, m, n = _vectors(x, hinges)
     theta = _angles(m, n, c)
     h = len(hinges)
-    mm, nn, bb = _dot(m, m), _dot(n, n), _dot(b, b)
+    mm, nn, bb = rows_dot(m, m), rows_dot(n, n), rows_dot(b, b)
     lb = np.sqrt(bb)
-    A, B = _dot(a, b) / bb, _dot(c, b) / bb
+    A, B = rows_dot(a, b) / bb, rows_dot(c, b) / bb
     gi = (lb / mm)[:, None] * m
     gl = -(lb / nn)[:, None] * n
     gj = (A - 1.0)[:, None] * gi - B[:, None] * gl
@@ -349,7 +349,7 @@ def dihedral_derivatives(x: np.ndarray, hinges: np.ndarray, hessian: bool = True
     bDb = np.concatenate([zero, -b, b, zero], axis=1)                      # b^T d b / dx, (H, 12)
     Dlb = bDb / lb[:, None]
     # d|m|^2 = 2 m^T Dm, and m^T [v]x = (m x v)^T: six cross products in one call.
-    mx = _cross(np.concatenate([m, m, m, n, n, n]), np.concatenate([b, ba, a, c, bc, b])).reshape(6, h, 3)
+    mx = rows_cross(np.concatenate([m, m, m, n, n, n]), np.concatenate([b, ba, a, c, bc, b])).reshape(6, h, 3)
     Dmm = 2.0 * np.concatenate([-mx[0], mx[1], mx[2], zero], axis=1)
     Dnn = 2.0 * np.concatenate([zero, mx[3], mx[4], -mx[5]], axis=1)
     outer = lambda p, q: p[:, :, None] * q[:, None, :]  # noqa: E731 - (H,3) x (H,12) -> (H,3,12)

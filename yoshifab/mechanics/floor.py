@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from .elements import Model, dihedral, dihedral_derivatives
+from .elements import Model, dihedral, dihedral_derivatives, rows_cross, rows_dot, rows_norm
 
 __all__ = ["GUARD_FRACTION", "TriangleFloor", "floor_into", "floor_slots", "floor_terms", "height_derivatives",
            "height_vectors", "strip_floor", "triangle_heights"]
@@ -91,8 +91,8 @@ class TriangleFloor:
         its axis in one step, which the end state's height alone would not show)."""
         v0 = height_vectors(model.x0 + np.asarray(u_from, float).reshape(-1, 3), self.triangles)
         v1 = height_vectors(model.x0 + np.asarray(u_to, float).reshape(-1, 3), self.triangles)
-        h1 = np.linalg.norm(v1, axis=1)
-        if not (np.all(h1 >= GUARD_FRACTION * self.floor_mm) and np.all(np.einsum("ij,ij->i", v0, v1) > 0.0)):
+        h1 = rows_norm(v1)
+        if not (np.all(h1 >= GUARD_FRACTION * self.floor_mm) and np.all(rows_dot(v0, v1) > 0.0)):
             return False
         if not len(self.hinges):
             return True
@@ -107,15 +107,15 @@ def height_vectors(x: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     nodes to its first node, mm."""
     w, j, k = triangles.T
     a, b = x[w] - x[j], x[k] - x[j]
-    t = np.einsum("ij,ij->i", a, b) / np.einsum("ij,ij->i", b, b)
+    t = rows_dot(a, b) / rows_dot(b, b)
     return a - t[:, None] * b
 
 
 def triangle_heights(x: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """(T,) the distance of each triangle's first node from the line through its other two, mm."""
-    w, j, k = triangles.T
+    w, j, k = np.asarray(triangles).T
     b = x[k] - x[j]
-    return np.linalg.norm(np.cross(x[w] - x[j], b), axis=1) / np.linalg.norm(b, axis=1)
+    return rows_norm(rows_cross(x[w] - x[j], b)) / rows_norm(b)
 
 
 def height_derivatives(x: np.ndarray, triangles: np.ndarray):
@@ -132,10 +132,10 @@ def height_derivatives(x: np.ndarray, triangles: np.ndarray):
     """
     w, j, k = np.asarray(triangles, dtype=np.int64).reshape(-1, 3).T
     a, b = x[w] - x[j], x[k] - x[j]
-    bb = np.einsum("ij,ij->i", b, b)
-    t = np.einsum("ij,ij->i", a, b) / bb
+    bb = rows_dot(b, b)
+    t = rows_dot(a, b) / bb
     v = a - t[:, None] * b
-    h = np.linalg.norm(v, axis=1)
+    h = rows_norm(v)
     e = v / h[:, None]
     c = np.stack([np.ones_like(t), t - 1.0, -t], axis=1)                     # (T, 3) node weights
     grad = (c[:, :, None] * e[:, None, :]).reshape(-1, 9)

@@ -285,7 +285,13 @@ def floor_N(K: sp.csr_array, x_extent_mm: float) -> float:
     error near eps k |x|; a stiff model far from the origin cannot balance forces better than that,
     whatever the relative tolerance asks.
     """
-    row = float(np.abs(K).sum(axis=1).max()) if K.nnz else 0.0
+    if not K.nnz:
+        return 0.0
+    counts = np.diff(K.indptr)
+    # Each row's sum of |K| by one reduceat over the data (the same sums, in the same order, as
+    # ``abs(K).sum(axis=1)``, without building |K|); reduceat cannot give an empty row its zero.
+    row = (float(np.add.reduceat(np.abs(K.data), K.indptr[:-1]).max()) if counts.all()
+           else float(np.abs(K).sum(axis=1).max()))
     return 64.0 * np.finfo(float).eps * row * x_extent_mm
 
 
