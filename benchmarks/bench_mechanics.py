@@ -3,6 +3,7 @@
     python benchmarks/bench_mechanics.py            # speed figures, and docs/mechanics-resolution.png
     python benchmarks/bench_mechanics.py --compression-chart   # docs/mechanics-compression.png
     python benchmarks/bench_mechanics.py --whole-stroke        # the whole stroke, both samples; docs/mechanics-stroke.png
+    python benchmarks/bench_mechanics.py --stroke-profile [MM] [PROFILE]   # where a stroke's CPU goes
 
 Prints: the linear table of all 8 states of one design by the fast path (budget 20 ms), a
 metrics-only sweep's stiffness columns (budget >= 1,000 cases/s on one core), and the 3-module
@@ -11,7 +12,10 @@ the wall clock's median of 3, the relaxed state made afresh each run; then the r
 111 boom's linear axial and bending stiffness at resolutions 1..4 against the finest, with the build
 + solve time of each. ``--whole-stroke``: the compression over the whole stroke (70 mm) for both
 samples, its CPU time (budget 30 s), pop-ins and folded stroke against the measured ones, and
-docs/mechanics-stroke.png (the curves over the authors' seven repeats).
+docs/mechanics-stroke.png (the curves over the authors' seven repeats). ``--stroke-profile``: one
+sample's stroke (default nylon + TPU to 20 mm) under cProfile on the CPU clock, its time split into
+factorizations, solves with a factor, element assembly (force + tangent), energy alone (line
+searches), the strips' floor, GMRES's own work, and the rest (Python per step), with call counts.
 """
 
 from __future__ import annotations
@@ -168,6 +172,80 @@ def whole_stroke(out: Path, stroke_mm: float = 70.0) -> None:
     print(f"wrote {out}")
 
 
+#: ``stroke_profile``'s categories: (label, the functions whose *own* time counts in it, as
+#: ``module.function`` or a C routine's name); everything else is the rest. Own (tottime) time, so
+#: that nothing is counted twice.
+PROFILE_PARTS = (
+    ("factorizations (SuperLU gstrf, its inertia)", ("gstrf", "newton._factor", "newton.factor")),
+    ("solves with a factor (SuperLU)", ("SuperLU.solve", "newton.solve")),
+    ("element force + tangent", ("elements.internal", "elements.dihedral_derivatives", "elements._vectors",
+                                 "elements._angles", "elements.rows_cross", "elements.rows_dot",
+                                 "elements.rows_norm", "elements._stop_terms", "elements._web_terms")),
+    ("energy alone (line searches)", ("elements.energy", "elements.dihedral", "elements.bar_lengths",
+                                      "contact.energy", "floor.energy")),
+    ("the strips' floor (terms, guards)", ("floor.floor_into", "floor.floor_slots", "floor._pressed_terms",
+                                           "floor._fold_terms", "floor.triangle_heights",
+                                           "floor.height_derivatives", "floor.height_vectors",
+                                           "floor.fold_overs", "floor.allows", "floor.heights_mm")),
+    ("sparse products (GMRES, assembly)", ("csr_matvec",)),
+    ("GMRES's own work", ("newton.krylov_solve",)),
+)
+
+
+def _profile_key(file: str, name: str) -> str:
+    """``module.function`` for Python code, the routine's name for C (``SuperLU.solve``, ``gstrf``)."""
+    if name.startswith("<method '"):
+        method, owner = name.split("'")[1], name.split("'")[3]
+        return f"{owner}.{method}"
+    if name.startswith("<built-in method "):
+        return name[len("<built-in method "):-1].split(".")[-1]
+    return f"{Path(file).stem}.{name}"
+
+
+def stroke_profile(stroke_mm: float = 20.0, profile: str = "table2") -> None:
+    """One sample's stroke under cProfile on the CPU clock: where the time goes, by category."""
+    import cProfile
+    import pstats
+
+    from yoshifab.mechanics import prestress
+    from yoshifab.params import load_profile, make_params
+
+    p = make_params(load_profile(profile))
+    prestress.forget_deployed()
+    prof = cProfile.Profile(timer=time.process_time)
+    c0 = cpu_s()
+    prof.enable()
+    doc = loadtests.compression(p, stroke_mm=stroke_mm)
+    prof.disable()
+    cpu = cpu_s() - c0
+    stats = pstats.Stats(prof).stats
+    own, calls, cumulative = {}, {}, {}
+    for (file, _, name), (_, ncalls, tottime, cumtime, _) in stats.items():
+        key = _profile_key(file, name)
+        own[key] = own.get(key, 0.0) + tottime
+        calls[key] = calls.get(key, 0) + ncalls
+        cumulative[key] = max(cumulative.get(key, 0.0), cumtime)
+    total = sum(own.values())
+    print(f"{profile} to {stroke_mm:g} mm (reached {doc['reached_mm']:.2f}, {len(doc['jumps'])} jumps): "
+          f"{cpu:.1f} s CPU, {total:.1f} s under the profiler")
+    left = total
+    for label, names in PROFILE_PARTS:
+        t = sum(own.get(n, 0.0) for n in names)
+        left -= t
+        count = ", ".join(f"{n} x{calls[n]}" for n in names if calls.get(n))
+        print(f"  {100 * t / total:5.1f} %  {t:6.1f} s  {label}  [{count}]")
+    print(f"  {100 * left / total:5.1f} %  {left:6.1f} s  the rest (Python per step, array set-up)")
+    named = {n for _, names in PROFILE_PARTS for n in names}
+    top = sorted(((t, k) for k, t in own.items() if k not in named), reverse=True)[:8]
+    print("  the rest's largest: " + ", ".join(f"{k} {t:.1f} s x{calls[k]}" for t, k in top))
+    print(f"  by caller (cumulative): the relaxation (prestress.deploy) {cumulative.get('prestress.deploy', 0):.1f} s, "
+          f"plate steps' Newton {cumulative.get('newton.newton_solve', 0):.1f} s, the jumps' descents "
+          f"{cumulative.get('contact._jump', 0):.1f} s")
+    for n in ("newton.newton_solve", "contact.minimize", "contact._jump", "newton.krylov_solve", "elements.internal",
+              "gstrf", "SuperLU.solve"):
+        print(f"  {n}: {calls.get(n, 0)} calls")
+
+
 def resolution(out: Path) -> None:
     import matplotlib
 
@@ -252,6 +330,9 @@ if __name__ == "__main__":
     docs = Path(__file__).resolve().parents[1] / "docs"
     if "--compression-chart" in sys.argv:
         compression_chart(docs / "mechanics-compression.png")
+    elif "--stroke-profile" in sys.argv:
+        rest = sys.argv[sys.argv.index("--stroke-profile") + 1:]
+        stroke_profile(float(rest[0]) if rest else 20.0, rest[1] if len(rest) > 1 else "table2")
     elif "--whole-stroke" in sys.argv:
         whole_stroke(docs / "mechanics-stroke.png")
     else:
