@@ -31,7 +31,11 @@ semi-definite. Distances make it invariant to rigid motion in 3-D; its tangent i
 pairs' unit vectors) plus each pair's geometric term at the pair force ``(Q delta)_p``, as a bar's.
 
 Every element quantity is computed for all elements at once (stacked 3-vectors and 12 x 12 blocks) and
-assembled through one COO -> CSR conversion, which sums duplicate entries.
+assembled into the tangent's fixed CSR slots, found once per model: the force by one bincount, the
+tangent's data by one sparse product of the elements' values (``Model._assembly``; a bar contributes
+its 3 x 3 block's six distinct entries). The small kernels (``rows_cross``, ``rows_dot``,
+``rows_norm``) are written out on (n, 3) arrays, where numpy's general routines spend their time on
+axis handling, and sum in numpy's order, so the results are numpy's to the bit.
 """
 
 from __future__ import annotations
