@@ -392,7 +392,7 @@ def test_the_floor_added_into_the_elements_pattern_equals_the_sparse_sum():
     base = floor.strip_floor(dep.boom)
     theta = __import__("yoshifab.mechanics.elements", fromlist=["dihedral"]).dihedral(m.x0 + u.reshape(-1, 3),
                                                                                        base.hinges)
-    fl = dataclasses.replace(base, floor_mm=2.0 * base.heights_mm(u, m), fold_hi=theta - 0.01, cache={})
+    fl = dataclasses.replace(base, floor_mm=2.0 * base.heights_mm(u, m), fold_hi=theta - 0.01)
     assert np.all(fl.heights_mm(u, m) < fl.floor_mm) and np.all(fl.fold_overs(u, m) > 0)
     _, _, K = internal(m, u)
     e, f, K2 = floor.floor_terms(fl, m, u)
@@ -403,6 +403,12 @@ def test_the_floor_added_into_the_elements_pattern_equals_the_sparse_sum():
         assert np.array_equal(K1.indices, K.indices) and np.array_equal(K1.indptr, K.indptr)
         assert np.abs(K1.toarray() - want).max() <= 1e-12 * np.abs(want).max()
     assert fl.cache["slots"] is not None
+    # A floor made from it by replace starts with its own cache (fewer triangles, other slots).
+    half = dataclasses.replace(fl, triangles=fl.triangles[::2], floor_mm=fl.floor_mm[::2], k_N_per_mm=fl.k_N_per_mm[::2])
+    assert half.cache == {} and half.cache is not fl.cache
+    e3, f3, K3 = floor.floor_terms(half, m, u)
+    want = (K + K3).toarray()
+    assert np.abs(floor.floor_into(half, m, u, K)[2].toarray() - want).max() <= 1e-12 * np.abs(want).max()
     D = sp.csr_array(sp.identity(m.n_dofs))
     _, _, K3 = floor.floor_into(fl, m, u, D)
     assert np.abs(K3.toarray() - (D + K2).toarray()).max() <= 1e-12 * np.abs(want).max()

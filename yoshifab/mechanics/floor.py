@@ -57,8 +57,9 @@ class TriangleFloor:
     fold_lo: np.ndarray = None
     fold_hi: np.ndarray = None
     fold_k: np.ndarray = None
-    #: ``floor_slots``' cache (the tangent pattern it last placed the floor's entries in, and where).
-    cache: dict = field(default_factory=dict, repr=False, compare=False)
+    #: ``floor_slots``' cache (the tangent pattern it last placed the floor's entries in, and where); not an
+    #: argument, so a floor made by ``dataclasses.replace`` starts with its own, empty.
+    cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         put = object.__setattr__
