@@ -134,8 +134,12 @@ def sheet_solids(p: Params, reg: Regions, method: str, meshes: dict) -> dict[str
     """
     ends = reg.sheet.module_ends()
     split = not reg.ply_low.is_empty or not reg.ply_high.is_empty  # every module's base in two plies
-    split_top = not reg.label.is_empty  # and its cover in two layers
+    marked = not reg.label.is_empty
     cut = method == "stack" and bool(reg.sheet.first_module)
+    # Marks cut into the joined sheet afterwards need no split cover: each mark is a pocket one
+    # layer deep in its cell's cap. Marks kept in a module's own mesh (``csg``, or a segment's
+    # number without names) split every module's cover at that layer, so that the modules meet.
+    split_top = marked and not cut
     out = {}
     for material, keys in _MATERIAL_REGIONS.items():
         pieces = []
@@ -151,12 +155,12 @@ def sheet_solids(p: Params, reg: Regions, method: str, meshes: dict) -> dict[str
                 meshes[key] = solid(material, layer_stack(p, v, split, split_top)[material], method)
             pieces.append((meshes[key], j * reg.module_step))
         whole = len(pieces) == 1 and pieces[0][1] == 0
-        out[material] = pieces[0][0] if whole else joined_solid(material, pieces, check=not (cut and split_top
+        out[material] = pieces[0][0] if whole else joined_solid(material, pieces, check=not (cut and marked
                                                                                             and material == "tpu"))
-    if cut and split_top:
+    if cut and marked:
         marks = [(shift_steps(c, j * reg.module_step), shift_steps(g, j * reg.module_step)) for j, e in enumerate(ends)
                  for c, g in (reg.variants or {}).get(e, reg.module).get("label_cells", ())]
-        z_floor, z_top, _ = layer_stack(p, vars(reg), split, split_top)["tpu"][-1]
+        z_floor, z_top, _ = layer_stack(p, vars(reg), split, True)["tpu"][-1]  # the marked layer's heights
         out["tpu"] = deboss(out["tpu"], z_floor, z_top, marks)
     return out
 
