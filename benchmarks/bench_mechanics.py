@@ -4,6 +4,7 @@
     python benchmarks/bench_mechanics.py --compression-chart   # docs/mechanics-compression.png
     python benchmarks/bench_mechanics.py --whole-stroke        # the whole stroke, both samples; docs/mechanics-stroke.png
     python benchmarks/bench_mechanics.py --stroke-profile [MM] [PROFILE]   # where a stroke's CPU goes
+    python benchmarks/bench_mechanics.py --stroke-anatomy [MM] [PROFILE]   # ... by solver call, per jump
 
 Prints: the linear table of all 8 states of one design by the fast path (budget 20 ms), a
 metrics-only sweep's stiffness columns (budget >= 1,000 cases/s on one core), and the 3-module
@@ -16,6 +17,9 @@ docs/mechanics-stroke.png (the curves over the authors' seven repeats). ``--stro
 sample's stroke (default nylon + TPU to 20 mm) under cProfile on the CPU clock, its time split into
 factorizations, solves with a factor, element assembly (force + tangent), energy alone (line
 searches), the strips' floor, GMRES's own work, and the rest (Python per step), with call counts.
+``--stroke-anatomy``: the same stroke's CPU by solver call (no profiler): the plate steps' Newton
+solves that converged and those that failed (stalled, or converged to an unstable state), the jumps'
+first descents and the descents after each active-set correction, with their iterations, per jump.
 """
 
 from __future__ import annotations
@@ -246,6 +250,55 @@ def stroke_profile(stroke_mm: float = 20.0, profile: str = "table2") -> None:
         print(f"  {n}: {calls.get(n, 0)} calls")
 
 
+def stroke_anatomy(stroke_mm: float = 20.0, profile: str = "table2") -> None:
+    """One sample's stroke, its CPU split by solver call (``contact.newton_solve`` for the plate steps,
+    ``contact.minimize`` for the jumps), wrapped, not profiled: what each kind of call costs a jump."""
+    from yoshifab.mechanics import contact, prestress
+    from yoshifab.params import load_profile, make_params
+
+    kinds: dict[str, list] = {}
+    last = ["step"]
+
+    def tally(kind, seconds, iterations):
+        k = kinds.setdefault(kind, [0, 0.0, 0])
+        k[0], k[1], k[2] = k[0] + 1, k[1] + seconds, k[2] + iterations
+
+    newton_solve, minimize = contact.newton_solve, contact.minimize
+
+    def timed_newton(*a, **kw):
+        c = time.process_time()
+        r = newton_solve(*a, **kw)
+        kind = ("plate step: converged" if r.converged and not r.end_unstable else
+                "plate step: converged unstable" if r.converged else "plate step: stalled")
+        tally(kind, time.process_time() - c, r.iterations)
+        last[0] = "step"
+        return r
+
+    def timed_descent(*a, **kw):
+        c = time.process_time()
+        r = minimize(*a, **kw)
+        kind = "descent: a jump's first" if last[0] == "step" else "descent: after an active-set change"
+        tally(kind + ("" if r.converged else " (failed)"), time.process_time() - c, r.iterations)
+        last[0] = "descent"
+        return r
+
+    p = make_params(load_profile(profile))
+    prestress.forget_deployed()
+    contact.newton_solve, contact.minimize = timed_newton, timed_descent
+    try:
+        c0 = cpu_s()
+        doc = loadtests.compression(p, stroke_mm=stroke_mm)
+        cpu = cpu_s() - c0
+    finally:
+        contact.newton_solve, contact.minimize = newton_solve, minimize
+    jumps = max(len(doc["jumps"]), 1)
+    print(f"{profile} to {stroke_mm:g} mm: {cpu:.1f} s CPU, {len(doc['curve']['load_N']) - 1} states, "
+          f"{len(doc['jumps'])} jumps, {len(doc['snap_throughs'])} pop-ins")
+    for kind, (n, seconds, iterations) in sorted(kinds.items()):
+        print(f"  {kind:42s} {n:5d} calls {seconds:7.1f} s ({100 * seconds / cpu:4.1f} %) {iterations:6d} iterations "
+              f"({iterations / max(n, 1):4.1f} a call), {seconds / jumps:.3f} s a jump")
+
+
 def resolution(out: Path) -> None:
     import matplotlib
 
@@ -333,6 +386,9 @@ if __name__ == "__main__":
     elif "--stroke-profile" in sys.argv:
         rest = sys.argv[sys.argv.index("--stroke-profile") + 1:]
         stroke_profile(float(rest[0]) if rest else 20.0, rest[1] if len(rest) > 1 else "table2")
+    elif "--stroke-anatomy" in sys.argv:
+        rest = sys.argv[sys.argv.index("--stroke-anatomy") + 1:]
+        stroke_anatomy(float(rest[0]) if rest else 20.0, rest[1] if len(rest) > 1 else "table2")
     elif "--whole-stroke" in sys.argv:
         whole_stroke(docs / "mechanics-stroke.png")
     else:
