@@ -84,58 +84,6 @@ def test_snap_through_truss_under_a_one_sided_plate_jumps_to_the_far_branch():
     assert np.all(w[r.displacement_mm > d_star + 1e-3] > 2 * h)
 
 
-def test_a_bracketed_stroke_jumps_where_the_closed_form_says_in_fewer_iterations():
-    """``bracket=True`` bisects towards a failed step instead of stepping past it again: the truss
-    still jumps at d* (to 0.25 / 2^12 mm) onto the far branch's closed form, in fewer iterations
-    (the steps that failed again at or past the failed travel are not taken)."""
-    a, h, k, ks = 10.0, 3.0, 100.0, 1.0
-    L0 = np.hypot(a, h)
-
-    def F(w):
-        L = np.hypot(a, h - w)
-        return 2 * k * (L0 - L) * (h - w) / L
-
-    w1 = brentq(lambda w: (F(w + 1e-6) - F(w - 1e-6)) / 2e-6 + ks, 0.01, h)
-    d_star = w1 + F(w1) / ks
-    w2 = brentq(lambda w: w + F(w) / ks - d_star, 2 * h, 4 * h)
-    m = _truss(a, h, k, ks)
-    travel = np.arange(0.25, d_star + 3.0, 0.25)
-    plain = contact.plate_stroke(m, [3], np.zeros(12), travel, tol=1e-11, cutbacks=12)
-    r = contact.plate_stroke(m, [3], np.zeros(12), travel, tol=1e-11, cutbacks=12, bracket=True)
-    assert r.converged and len(r.jumps) == 1
-    assert r.jumps[0]["displacement_mm"] == pytest.approx(d_star, abs=0.25 / 2**12)
-    assert r.jumps[0]["to_load_N"] == pytest.approx(F(w2), rel=1e-3)
-    w = -r.u[:, 8]
-    np.testing.assert_allclose(r.load_N, F(w), rtol=1e-7, atol=1e-7)
-    assert r.iterations < plain.iterations
-    # Off (the default), the stepping is the earlier one, state for state.
-    again = contact.plate_stroke(m, [3], np.zeros(12), travel, tol=1e-11, cutbacks=12, bracket=False)
-    assert np.array_equal(again.u, plain.u) and np.array_equal(again.displacement_mm, plain.displacement_mm)
-
-
-@pytest.mark.slow
-def test_bracketing_leaves_the_first_3_mm_bit_identical():
-    """``compression``'s bracketing acts past ``FINE_MM`` only: to 5 mm (two pop-ins past 3 mm on
-    nylon + TPU) the first 3 mm's curve is the same to the bit, and the pop-ins past it within a
-    step's last cut (0.5 / 16 mm) and 1 % of their load."""
-    from yoshifab.mechanics import loadtests, prestress
-
-    docs = []
-    for bracket in (False, True):
-        prestress.forget_deployed()
-        docs.append(loadtests.compression(default_params(), stroke_mm=5.0, bracket=bracket))
-    (d0, F0), (d1, F1) = ((np.asarray(x["curve"]["displacement_mm"]), np.asarray(x["curve"]["load_N"])) for x in docs)
-    fine0, fine1 = d0 <= loadtests.FINE_MM + 1e-9, d1 <= loadtests.FINE_MM + 1e-9
-    assert np.array_equal(d0[fine0], d1[fine1]) and np.array_equal(F0[fine0], F1[fine1])
-    assert docs[0]["first_limit"] == docs[1]["first_limit"]
-    assert docs[0]["initial_stiffness_N_per_mm"] == docs[1]["initial_stiffness_N_per_mm"]
-    p0, p1 = docs[0]["snap_throughs"], docs[1]["snap_throughs"]
-    assert len(p0) == len(p1) and len(p0) >= 3
-    for a_, b_ in zip(p0, p1):
-        assert b_["displacement_mm"] == pytest.approx(a_["displacement_mm"], abs=0.5 / 16 + 1e-9)
-        assert b_["load_N"] == pytest.approx(a_["load_N"], rel=0.01)
-
-
 def test_truss_with_a_stiff_spring_is_followed_without_a_jump():
     """A spring stiffer than the truss's steepest fall: the plate-controlled path has no snap-back;
     where the truss's load would turn into a pull (w > h), the cap lifts off and the truss snaps

@@ -49,7 +49,7 @@ import scipy.sparse as sp
 
 from ..errors import ParamError
 from .elements import Model, energy as element_energy, free_dofs, internal
-from .floor import TriangleFloor, flattest_hinge, floor_into
+from .floor import TriangleFloor, floor_into
 from .newton import Factor, Space, extent_mm, floor_N, krylov_solve, newton_solve, softest_mode
 from .paths import GROWTH
 
@@ -409,6 +409,22 @@ def _jump(model, c, u, f, active, s_new, stack, tol, floor=None):
     return u
 
 
+def flattest_hinge(model: Model, u: np.ndarray) -> tuple[int, float]:
+    """The hinge whose wing lies nearest its axis at ``u`` and that distance, mm: a triangle crushed
+    flat (a wing on its axis) has no fold angle, and its force grows without bound."""
+    if not len(model.hinges):
+        return -1, np.inf
+    x = model.x0 + u.reshape(-1, 3)
+    i, j, k, l = model.hinges.T
+    axis = x[k] - x[j]
+    length = np.linalg.norm(axis, axis=1)
+    h1 = np.linalg.norm(np.cross(x[i] - x[j], axis), axis=1) / length
+    h2 = np.linalg.norm(np.cross(x[l] - x[j], axis), axis=1) / length
+    h = np.minimum(h1, h2)
+    worst = int(np.argmin(h))
+    return worst, float(h[worst])
+
+
 class _Contact:
     """The plate's active set and the solve spaces it makes (one per set, each keeping its order)."""
 
@@ -452,7 +468,7 @@ class _Contact:
 
 def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: FoldedStack | None = None,
                  tol: float = 1e-9, max_iterations: int = 25, cutbacks: int = 4, progress=None,
-                 floor: TriangleFloor | None = None, bracket=False) -> Stroke:
+                 floor: TriangleFloor | None = None) -> Stroke:
     """Follow the top plate through ``travel_mm`` (its travel at each step, mm, from ``u0``'s contact).
 
     Each step solves the equilibrium at the plate's new position from the last state (Newton, its
@@ -471,16 +487,11 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
             triangle below its guard is refused (cut, or taken as a jump), as the descent's are.
         tol, max_iterations: Newton's tolerance and iterations per step.
         cutbacks: halvings of a failing step before it is taken as a jump.
-        bracket: (one flag, or one per step of ``travel_mm``) after a step fails, bisect between the
-            last state and where it failed (each trial half what is left to it) instead of growing
-            back past it: the same resolution of where the branch ends (``cutbacks``) in about half
-            the failed steps. Off: the earlier stepping, step for step.
         progress: optional callable(fraction).
     """
     travel = np.asarray(travel_mm, dtype=float).reshape(-1)
     if travel.size == 0 or not np.all(np.isfinite(travel)):
         raise ParamError("travel_mm", "must be a non-empty list of finite plate positions", "give e.g. [0.1, 0.2]")
-    bracket = np.broadcast_to(np.asarray(bracket, dtype=bool), travel.shape)
     nodes = np.asarray(plate_nodes, dtype=np.int64)
     c = _Contact(model, nodes, model.x0[nodes, 2] + u0[3 * nodes + 2])
     assemble = None if stack is None and floor is None else (lambda v: _total(model, v, stack, floor))
@@ -543,12 +554,8 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
     for k, target in enumerate(travel):
         h = target - s
         h_min = abs(h) * 2.0**-cutbacks
-        failed_at = None   # with ``bracket``: the nearest travel past s at which a step failed
         while abs(target - s) > 1e-12 * max(1.0, abs(target)):
             h = np.sign(target - s) * min(abs(h), abs(target - s))
-            if failed_at is not None:
-                # Bisect towards where a step failed, not past it again: half what is left to it.
-                h = np.sign(h) * min(abs(h), max(0.5 * abs(failed_at - s), h_min))
             got = solve(u, active, s + h)
             if got is not None:
                 u_new, f, act_new, fac, K = got
@@ -556,12 +563,8 @@ def plate_stroke(model: Model, plate_nodes, u0: np.ndarray, travel_mm, stack: Fo
                 u, active, s = u_new, act_new, s + h
                 last = (fac, K, active)
                 h *= 2.0  # grow back after a cut, up to what is left of the step
-                if failed_at is not None and (failed_at - s) * np.sign(h) <= 0.0:
-                    failed_at = None   # reached from nearer, the failed travel was not where the branch ends
                 record()
                 continue
-            if bracket[k]:
-                failed_at = s + h
             if abs(h) > h_min * (1 + 1e-9):
                 h *= 0.5
                 continue

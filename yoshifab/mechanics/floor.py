@@ -24,8 +24,8 @@ import scipy.sparse as sp
 
 from .elements import Model, dihedral, dihedral_derivatives, rows_cross, rows_dot, rows_norm
 
-__all__ = ["GUARD_FRACTION", "TriangleFloor", "flattest_hinge", "floor_into", "floor_slots", "floor_terms",
-           "height_derivatives", "height_vectors", "strip_floor", "triangle_heights"]
+__all__ = ["GUARD_FRACTION", "TriangleFloor", "floor_into", "floor_slots", "floor_terms", "height_derivatives",
+           "height_vectors", "strip_floor", "triangle_heights"]
 
 #: A guarded triangle may be pressed into its floor, but a descent or a step that takes it below this
 #: fraction of its floor height is refused (the height's direction, and the hinge's angle, would be
@@ -101,22 +101,6 @@ class TriangleFloor:
         t0 = dihedral(model.x0 + np.asarray(u_from, float).reshape(-1, 3), self.hinges)
         t1 = dihedral(model.x0 + np.asarray(u_to, float).reshape(-1, 3), self.hinges)
         return bool(np.all(np.abs(t1 - t0) < np.pi))
-
-
-def flattest_hinge(model: Model, u: np.ndarray) -> tuple[int, float]:
-    """The hinge whose wing lies nearest its axis at ``u`` and that distance, mm: a triangle crushed
-    flat (a wing on its axis) has no fold angle, and its force grows without bound."""
-    if not len(model.hinges):
-        return -1, np.inf
-    x = model.x0 + u.reshape(-1, 3)
-    i, j, k, l = model.hinges.T
-    axis = x[k] - x[j]
-    length = np.linalg.norm(axis, axis=1)
-    h1 = np.linalg.norm(np.cross(x[i] - x[j], axis), axis=1) / length
-    h2 = np.linalg.norm(np.cross(x[l] - x[j], axis), axis=1) / length
-    h = np.minimum(h1, h2)
-    worst = int(np.argmin(h))
-    return worst, float(h[worst])
 
 
 def height_vectors(x: np.ndarray, triangles: np.ndarray) -> np.ndarray:

@@ -73,7 +73,7 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
                 resolution: int = DEFAULT_RESOLUTION, annealed: bool = True, progress=None,
                 strip_links: int = 1, strip_rest: str = "folded", wall_contact: bool = False,
                 triangle_floor: bool = True, vertex_web: str = "bars", facet_contact: bool = False,
-                settle_by: str = "continuation", bracket: bool = False) -> dict:
+                settle_by: str = "continuation") -> dict:
     """Compression between flat plates along the boom's axis, the top plate moved ``stroke_mm`` down.
 
     The plate is a one-sided contact on the top ring and each module stops at its folded height
@@ -99,11 +99,6 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
             only a state with a rhombus folded flat as built, e.g. 110, has any).
         settle_by: how the prestressed state is reached, "continuation" (default) or "descent"
             (``prestress.SETTLES``).
-        bracket: past ``FINE_MM``, a failed step is bisected towards where it failed rather than
-            stepped past again (``contact.plate_stroke``'s ``bracket``: the same jumps, located as
-            finely, in a third fewer failed steps to 20 mm, but more states and jumps over the whole
-            stroke: docs/mechanics.md, the eighth round); False, the default, is the earlier stepping.
-            The fine steps never bracket, so the first ``FINE_MM`` is the same either way, to the bit.
 
     Returns:
         The document (see the module docstring), and: ``snap_throughs`` the curve's load drops (by the
@@ -128,8 +123,7 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
     layers = stacked(p)
     stack = folded_stack(boom, layers.height_mm, row_mm=layers.row_mm)
     floor = strip_floor(boom) if triangle_floor else None
-    path = plate_stroke(m, boom.top, dep.u, travel, stack=stack, progress=progress, floor=floor,
-                        bracket=bool(bracket) & (travel > FINE_MM + 1e-9))
+    path = plate_stroke(m, boom.top, dep.u, travel, stack=stack, progress=progress, floor=floor)
     d, F = np.asarray(path.displacement_mm, float), np.asarray(path.load_N, float)
     # The first limit on the path before its first jump, located between steps as every path's is
     # (``events.path_events``); a path that jumps from a rising load (a bifurcation) peaks there.
