@@ -181,3 +181,75 @@ def test_the_unloaded_rig_does_not_feel_the_contact():
     assert lb == pytest.approx(la, rel=1e-9)
     x = b.model.x0 + b.u0.reshape(-1, 3)
     assert np.all(stop_folds(b.model, x) < b.model.stop_angle)
+
+
+@lru_cache(maxsize=None)
+def rigged(centre: str, side: str, facet_contact: bool, model: str = "bars"):
+    import importlib
+
+    from yoshifab.mechanics.presets import preset
+
+    bending = importlib.import_module("yoshifab.mechanics.bending")
+    p, opts = preset(default_params(), model)
+    return bending, bending.rig(p, centre, side, facet_contact=facet_contact, **opts)
+
+
+def test_the_2_popouts_folded_rhombus_stands_open_at_the_rig_and_the_valley_load_shuts_it():
+    """The anneal's prestress springs the folded rhombus open (its diagonal's rest is 000's 142 deg fold,
+    the rhombus is folded flat): at the settled rig its facets stand 5.3 deg apart on the diagonal and 4.0
+    at the collapsed vertex, and the valley ring (on the compressed side of the bend) shuts them, 14.2
+    and 4.1 deg per mm of travel, so they would bear after 0.37 mm. The unloaded rig's stiffness is the
+    open flap's (2.98 N/mm, the stiffness table's); with the facets bearing it is 8.65 N/mm."""
+    bending, r = rigged("110", "valley", True)
+    fl = bending.flap(r)
+    gap, rate = np.array(fl["gap_deg"]), np.array(fl["closing_deg_per_mm"])
+    assert len(gap) == 3 and np.all(gap > 0)                       # two diagonal segments and the apex
+    assert gap[:2] == pytest.approx(5.254, abs=0.01) and gap[2] == pytest.approx(4.006, abs=0.01)
+    assert np.all(rate > 0) and rate[0] == pytest.approx(14.22, abs=0.05)
+    assert fl["travel_mm"] == pytest.approx(gap[0] / rate[0]) and fl["travel_mm"] == pytest.approx(0.369, abs=0.005)
+    k_open = bending.linear_response(r)["load_point_stiffness_N_per_mm"]
+    k_bearing = bending.linear_response(r, facets_bearing=True)["load_point_stiffness_N_per_mm"]
+    assert k_open == pytest.approx(2.978, abs=0.001)
+    assert k_bearing == pytest.approx(8.647, abs=0.01) and k_bearing > 2.5 * k_open
+
+
+def test_facets_bearing_changes_nothing_without_a_folded_rhombus_and_needs_the_contact_built():
+    """A 111 centre has no folded pair: bearing reads the same figures to the bit; nor does a 2 pop-out
+    loaded on a vertex, whose travel opens the flap further (the contact is one-sided). A 2 pop-out's
+    rig built without its contact cannot be read with the facets bearing."""
+    from yoshifab.errors import ParamError
+    from yoshifab.mechanics.facets import bearing, gaps
+
+    bending, r = rigged("111", "valley", False)
+    assert bending.linear_response(r, facets_bearing=True) == bending.linear_response(r)
+    assert bending.flap(r) == {"gap_deg": [], "closing_deg_per_mm": [], "travel_mm": None}
+    _, r = rigged("110", "valley", True)
+    first = bending.facet_stops(r)
+    b = bearing(r.model, r.u0, first)
+    assert np.allclose(gaps(b, r.u0, first), -1e-9, rtol=0, atol=1e-13)   # a hair past contact
+    assert np.array_equal(b.stop_angle[:first], r.model.stop_angle[:first])
+    _, r = rigged("110", "vertex", True)           # the folded rhombus on the stretched side: it opens
+    assert np.all(np.array(bending.flap(r)["closing_deg_per_mm"]) < 0) and bending.flap(r)["travel_mm"] is None
+    assert bending.linear_response(r, facets_bearing=True) == bending.linear_response(r)   # one-sided: none bears
+    _, r = rigged("110", "valley", False)
+    with pytest.raises(ParamError, match="facet_contact"):
+        bending.linear_response(r, facets_bearing=True)
+
+
+@pytest.mark.slow
+def test_the_membrane_candidates_valley_order_is_broken_by_the_open_flap_and_holds_with_the_facets_bearing():
+    """The sixth round's candidate (``--model membrane``) breaks 000 < 2 pop-out < 111 on a valley at the
+    unloaded rig (1.70, 1.46, 10.84 N/mm): its softer vertex membrane lets the prestress spring the folded
+    rhombus 12-14 deg open, and the ring must travel ~1.7 mm to shut it. With the facets bearing the
+    order holds (1.70 < 6.55 < 10.84). About 50 s of CPU."""
+    k = {}
+    for c in ("000", "110", "111"):
+        bending, r = rigged(c, "valley", True, "membrane")
+        k[c] = bending.linear_response(r)["load_point_stiffness_N_per_mm"]
+    assert k["000"] == pytest.approx(1.699, abs=0.005) and k["111"] == pytest.approx(10.84, abs=0.02)
+    assert k["110"] == pytest.approx(1.464, abs=0.005) and k["110"] < k["000"]          # the break, as found
+    fl = bending.flap(r := rigged("110", "valley", True, "membrane")[1])
+    assert min(fl["gap_deg"]) > 10.0 and np.all(np.array(fl["closing_deg_per_mm"]) > 0) and fl["travel_mm"] > 1.5
+    k_bearing = bending.linear_response(r, facets_bearing=True)["load_point_stiffness_N_per_mm"]
+    assert k["000"] < k_bearing < k["111"]
+    assert k_bearing == pytest.approx(6.548, abs=0.02)

@@ -245,8 +245,41 @@ def unit_travel(r: Rig):
     return K, u
 
 
-def linear_response(r: Rig) -> dict:
-    """The ring's linear stiffness and the bending stiffness at the unloaded rig (``unit_travel``)."""
+def facet_stops(r: Rig) -> int:
+    """The index of the rig's first facet-contact stop (``rig(..., facet_contact=True)`` appends them
+    after the walls'): ``len(r.model.stops)`` when it has none.
+
+    Raises:
+        ParamError: the sample has a folded rhombus but the rig was built without its contact.
+    """
+    first = len(r.boom.model.stops)
+    if len(r.model.stops) == first and len(facets.folded_pairs(r.boom)):
+        raise ParamError("facet_contact", "the rig was built without its folded rhombus's contact",
+                         "build it with rig(..., facet_contact=True)")
+    return first
+
+
+def linear_response(r: Rig, facets_bearing: bool = False) -> dict:
+    """The ring's linear stiffness and the bending stiffness at the unloaded rig (``unit_travel``).
+
+    ``facets_bearing``: read them with a folded rhombus's two facets bearing on each other at the
+    unloaded rig (``facets.bearing``; the rig built with ``facet_contact=True``), where the anneal's
+    prestress has sprung its fold open (``flap``): the stiffness the ring meets once its travel has shut
+    the flap (a valley load; on a vertex the travel opens it and nothing bears). Off (the default), the
+    figures are the open flap's, as the rig is."""
+    if facets_bearing:
+        # One-sided: a stop the ring's travel opens does not bear; the set that bears is the one whose
+        # stops all close along the travel it gives (found in a few passes; none on a vertex load).
+        first, base = facet_stops(r), r
+        which = np.ones(len(r.model.stops) - first, bool)
+        for _ in range(len(which) + 1):
+            r = dataclasses.replace(base, model=facets.bearing(base.model, base.u0, first, which))
+            K, u = unit_travel(r)
+            closes = facets.closing(r.model, r.u0, u, first) >= 0.0
+            if np.array_equal(closes, which):
+                break
+            which = closes
+        r = dataclasses.replace(base, model=facets.bearing(base.model, base.u0, first, which))
     K, u = unit_travel(r)
     g = np.zeros(r.model.n_dofs)
     g[r.ring_dofs] = -1.0
@@ -256,6 +289,21 @@ def linear_response(r: Rig) -> dict:
     return {"load_point_stiffness_N_per_mm": force if force > 0 else None,
             "bending_stiffness_Nmm_per_rad": moment / theta if force > 0 and theta > 0 else None,
             "angle_per_mm_rad": theta}
+
+
+def flap(r: Rig) -> dict:
+    """How far a folded rhombus's facets stand apart at the unloaded rig (the rig built with
+    ``facet_contact=True``) and how fast the ring's travel shuts them (linear, ``unit_travel``):
+    ``gap_deg`` (each facet stop's, ``facets.gaps``: the diagonal's segments, then the collapsed vertex),
+    ``closing_deg_per_mm`` (``facets.closing``, positive: towards contact) and ``travel_mm``, the
+    ring's travel at which the first of them would bear at that rate (None if none closes)."""
+    first = facet_stops(r)
+    _, u = unit_travel(r)
+    gap = np.degrees(facets.gaps(r.model, r.u0, first))
+    rate = np.degrees(facets.closing(r.model, r.u0, u, first))
+    shut = gap[rate > 0] / rate[rate > 0]
+    return {"gap_deg": gap.tolist(), "closing_deg_per_mm": rate.tolist(),
+            "travel_mm": float(shut.min()) if shut.size else None}
 
 
 def bending(p: Params, center_state: str = "111", load_side: str = "valley", span_mm: float | None = None,
@@ -334,5 +382,5 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
     }
 
 
-__all__ = ["CENTRE", "RING_GAP", "Rig", "SIDES", "bending", "linear_response", "loaded_rhombus", "rig", "unit_travel",
-           "ring_nodes"]
+__all__ = ["CENTRE", "RING_GAP", "Rig", "SIDES", "bending", "facet_stops", "flap", "linear_response", "loaded_rhombus",
+           "rig", "unit_travel", "ring_nodes"]

@@ -32,11 +32,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..params import Params
-from .elements import Model, dihedral, dihedral_derivatives
+from .elements import Model, dihedral, dihedral_derivatives, stop_folds
 from .floor import triangle_heights
 from .stack import layer_stack
 
-__all__ = ["COINCIDENT_MM", "FacetContact", "face_compliance", "facet_contact", "folded_pairs", "with_contact"]
+__all__ = ["BEARING_RAD", "COINCIDENT_MM", "FacetContact", "bearing", "face_compliance", "facet_contact", "folded_pairs",
+           "gaps", "with_contact"]
 
 
 def face_compliance(p: Params) -> float:
@@ -56,6 +57,11 @@ def face_compliance(p: Params) -> float:
 
 #: Two facets whose nodes all lie within this of each other's are folded onto each other, mm.
 COINCIDENT_MM = 1e-6
+
+#: How far past its contact ``bearing`` puts a stop, rad: enough for its one-sided tangent to be the
+#: bearing one (``elements``: zero at the contact exactly), too little for its moment to matter
+#: (1e-9 rad on the layer stack's 1e5 N mm/rad is 1e-4 N mm).
+BEARING_RAD = 1e-9
 
 
 @dataclass(frozen=True)
@@ -183,3 +189,35 @@ def with_contact(model: Model, contact: FacetContact) -> Model:
         stop_sign=np.concatenate([model.stop_sign, contact.stop_sign]),
         stop_angle=np.concatenate([model.stop_angle, contact.stop_angle]),
         stop_k=np.concatenate([model.stop_k, contact.stop_k]))
+
+
+def gaps(model: Model, u: np.ndarray, first: int) -> np.ndarray:
+    """(S,) how far each of ``model``'s stops from ``first`` on (a folded rhombus's, ``with_contact``
+    appends them after the walls') is open at displacement ``u``, rad: its contact fold less its fold,
+    positive while the facets stand apart."""
+    x = model.x0 + np.asarray(u, float).reshape(-1, 3)
+    return model.stop_angle[first:] - stop_folds(model, x)[first:]
+
+
+def closing(model: Model, u: np.ndarray, du: np.ndarray, first: int) -> np.ndarray:
+    """(S,) the rate each stop from ``first`` on closes at ``u`` along the displacement ``du``, rad per
+    unit of ``du`` (the fold's first derivative; positive: towards contact)."""
+    x = model.x0 + np.asarray(u, float).reshape(-1, 3)
+    stops = model.stops[first:]
+    _, g, _ = dihedral_derivatives(x, stops.reshape(-1, 4), hessian=False)
+    d = np.asarray(du, float).reshape(-1, 3)[stops.reshape(-1, 4)].reshape(-1, 12)
+    return np.sum((model.stop_sign[first:].reshape(-1) * np.einsum("ij,ij->i", g, d)).reshape(-1, 2), axis=1)
+
+
+def bearing(model: Model, u: np.ndarray, first: int, which: np.ndarray | None = None) -> Model:
+    """``model`` with its stops from ``first`` on (those ``which`` marks, default all) bearing at
+    displacement ``u``: each one's contact moved to its fold there, ``BEARING_RAD`` short of it, so that
+    its tangent at ``u`` is the pressed face's and its moment nothing. The reading of a folded rhombus
+    whose two facets lie on each other at ``u``, where the model's has sprung open (docs/mechanics.md,
+    "The 2 pop-out's open flap"); the contact stays one-sided (it bears only as the fold closes)."""
+    angle = model.stop_angle.copy()
+    x = model.x0 + np.asarray(u, float).reshape(-1, 3)
+    moved = stop_folds(model, x)[first:] - BEARING_RAD
+    which = np.ones(len(moved), bool) if which is None else np.asarray(which, bool)
+    angle[first:] = np.where(which, moved, angle[first:])
+    return dataclasses.replace(model, stop_angle=angle)
