@@ -2,12 +2,14 @@
 early limit on a valley? The figures docs/mechanics.md's bending section quotes for the trial.
 
     python benchmarks/mechanics_facets.py [--soften 1 100 1000] [--sides valley vertex] [--arcs 400]
+        [--model bars|membrane]
 
 For the 110 centre, on each side asked for: the arc-length path to 4 mm of ring travel with the facets'
 contact (``bending(..., facet_contact=True)``, ``mechanics/facets.py``), its first limit, snap-throughs and
 where it stopped. ``--soften F`` divides the contact's stiffness by F (the layer stack's full-face figure
 at F = 1): a trial of how the result depends on it, not a model option (the library has no such knob;
-this script scales ``facets.face_compliance`` for the run). CPU seconds per case (``resource.getrusage``).
+this script scales ``facets.face_compliance`` for the run). ``--model membrane``: the sixth round's candidate
+(``mechanics/presets.py``; ~1 min of CPU per case). CPU seconds per case (``resource.getrusage``).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from yoshifab.mechanics import facets  # noqa: E402
 from yoshifab.mechanics.bending import bending  # noqa: E402
+from yoshifab.mechanics.presets import PRESETS, preset  # noqa: E402
 from yoshifab.params import default_params  # noqa: E402
 
 
@@ -35,14 +38,15 @@ def main() -> None:
     ap.add_argument("--soften", type=float, nargs="+", default=[1.0])
     ap.add_argument("--sides", nargs="+", default=["valley", "vertex"])
     ap.add_argument("--arcs", type=int, default=400)
+    ap.add_argument("--model", choices=list(PRESETS), default="bars")
     a = ap.parse_args()
-    p = default_params()
+    p, opts = preset(default_params(), a.model)
     full = facets.face_compliance
     for soften in a.soften:
         facets.face_compliance = lambda q, s=soften: full(q) * s  # the trial's scaling (module docstring)
         for side in a.sides:
             t = cpu()
-            d = bending(p, "110", side, deflection_mm=4.0, max_steps=a.arcs, facet_contact=True)
+            d = bending(p, "110", side, deflection_mm=4.0, max_steps=a.arcs, facet_contact=True, **opts)
             lim = d["first_limit"]
             snaps = ", ".join(f"{e['load_N']:.2f} N at {e['displacement_mm']:.2f} mm (-{e['drop_N']:.2f} N)"
                               for e in d["snap_throughs"])

@@ -241,7 +241,7 @@ def test_the_membrane_candidates_valley_order_is_broken_by_the_open_flap_and_hol
     """The sixth round's candidate (``--model membrane``) breaks 000 < 2 pop-out < 111 on a valley at the
     unloaded rig (1.70, 1.46, 10.84 N/mm): its softer vertex membrane lets the prestress spring the folded
     rhombus 12-14 deg open, and the ring must travel ~1.7 mm to shut it. With the facets bearing the
-    order holds (1.70 < 6.55 < 10.84). About 50 s of CPU."""
+    order holds (1.70 < 6.54 < 10.84). About 50 s of CPU."""
     k = {}
     for c in ("000", "110", "111"):
         bending, r = rigged(c, "valley", True, "membrane")
@@ -252,4 +252,4 @@ def test_the_membrane_candidates_valley_order_is_broken_by_the_open_flap_and_hol
     assert min(fl["gap_deg"]) > 10.0 and np.all(np.array(fl["closing_deg_per_mm"]) > 0) and fl["travel_mm"] > 1.5
     k_bearing = bending.linear_response(r, facets_bearing=True)["load_point_stiffness_N_per_mm"]
     assert k["000"] < k_bearing < k["111"]
-    assert k_bearing == pytest.approx(6.548, abs=0.02)
+    assert k_bearing == pytest.approx(6.538, abs=0.01)

@@ -8,6 +8,8 @@ nylon sample's first peak is missed on it). ``membrane`` is the sixth round's (d
 vertex membrane, the walls' contact, resolution 2, the prestress settled past the relaxation's branch by
 a descent, E refit on it — both compression samples within the brief's tolerances, but ~40 s of CPU for
 3 mm, and its bending order broken on the valley (2 pop-out 1.46 < 000 1.70 N/mm), so not the default.
+(The break is the 2 pop-out's folded rhombus sprung open by the prestress: with its facets bearing,
+``bending.linear_response(..., facets_bearing=True)``, the order holds, 1.70 < 6.54 < 10.84.)
 """
 
 from __future__ import annotations
