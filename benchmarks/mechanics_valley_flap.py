@@ -2,9 +2,12 @@
 rhombus's open flap. The figures docs/mechanics.md's "The 2 pop-out's open flap" quotes.
 
     python benchmarks/mechanics_valley_flap.py [--models bars bars-E membrane] [--sides valley vertex]
+        [--states 000 110 111] [--energy] [--keywords '{"resolution": 2}'] [--tpu-E 24.32]
 
 For each model (``bars``: the default; ``bars-E``: the default's elements with the membrane candidate's
-TPU modulus, 24.32 MPa; ``membrane``: the candidate, ``mechanics/presets.py``) and side: the linear
+TPU modulus, 24.32 MPa; ``membrane``: the candidate, ``mechanics/presets.py``; ``custom``: the rig's
+keywords ``--keywords`` (JSON) on the default design, its TPU modulus ``--tpu-E``: the one-at-a-time
+decomposition docs/mechanics.md quotes) and side: the linear
 load-point stiffness of the 000, 110 and 111 centres at the unloaded rig (``bending.rig(...,
 facet_contact=True)`` + ``linear_response``, the open flap: the figure the stiffness table quotes, the
 contact being open there), and for 110 the flap (``bending.flap``: how far the folded rhombus's facets
@@ -30,6 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
+from yoshifab.errors import GeometryError  # noqa: E402
 from yoshifab.mechanics.elements import dihedral_derivatives, internal  # noqa: E402
 from yoshifab.mechanics.model import GROUPS  # noqa: E402
 from yoshifab.mechanics.presets import PRESETS, preset  # noqa: E402
@@ -74,11 +78,13 @@ def energy_split(r) -> dict:
     return {k: [round(a, 4), round(b, 4)] for k, (a, b) in out.items()}
 
 
-def model(name: str):
+def model(name: str, keywords: dict, tpu_E: float | None):
     p = default_params()
-    if name == "bars-E":
-        tpu = dataclasses.replace(p.tpu, youngs_modulus_MPa=PRESETS["membrane"].tpu_E_MPa)
-        return dataclasses.replace(p, tpu=tpu), {}
+    if name in ("bars-E", "custom"):
+        E = PRESETS["membrane"].tpu_E_MPa if name == "bars-E" else tpu_E
+        if E is not None:
+            p = dataclasses.replace(p, tpu=dataclasses.replace(p.tpu, youngs_modulus_MPa=E))
+        return p, ({} if name == "bars-E" else dict(keywords))
     return preset(p, name)
 
 
@@ -88,14 +94,21 @@ def main() -> None:
     ap.add_argument("--sides", nargs="+", default=["valley", "vertex"])
     ap.add_argument("--states", nargs="+", default=["000", "110", "111"])
     ap.add_argument("--energy", action="store_true", help="the unit travel's u^T K u by element group")
+    ap.add_argument("--keywords", type=json.loads, default={}, help="the custom model's rig keywords (JSON)")
+    ap.add_argument("--tpu-E", type=float, default=None, help="the custom model's TPU modulus, MPa")
     a = ap.parse_args()
     for name in a.models:
-        p, opts = model(name)
+        p, opts = model(name, a.keywords, a.tpu_E)
         for side in a.sides:
             for state in a.states:
                 t = cpu()
-                r = bending.rig(p, state, side, facet_contact=True, **opts)
-                row = {"model": name, "tpu_E_MPa": p.tpu.youngs_modulus_MPa, "side": side, "centre": state,
+                try:
+                    r = bending.rig(p, state, side, facet_contact=True, **opts)
+                except GeometryError as e:  # the state does not hold under its prestress
+                    print(json.dumps({"model": name, "keywords": opts, "side": side, "centre": state,
+                                      "error": str(e)[:120], "cpu_s": round(cpu() - t, 2)}), flush=True)
+                    continue
+                row = {"model": name, "keywords": opts, "tpu_E_MPa": p.tpu.youngs_modulus_MPa, "side": side, "centre": state,
                        "k_N_per_mm": bending.linear_response(r)["load_point_stiffness_N_per_mm"]}
                 fl = bending.flap(r)
                 if fl["gap_deg"]:
