@@ -72,7 +72,7 @@ def energy_split(r) -> dict:
     none = dict(bars=np.zeros((0, 2)), bar_k=[], hinges=np.zeros((0, 4)), hinge_k=[], hinge_rest=[])
     for name, sub in (("stops", dataclasses.replace(m, **none, webs=None, web_pairs=None, web_q=None)),
                       ("membrane", dataclasses.replace(m, **none, stops=None, stop_sign=None, stop_angle=None,
-                                                       stop_k=None))):
+                                                       stop_k=None, stop_band=None))):
         _, _, K = internal(sub, r.u0)
         out[name] = [float(u @ (K @ u)), 0.0]
     return {k: [round(a, 4), round(b, 4)] for k, (a, b) in out.items()}

@@ -236,6 +236,39 @@ def test_facets_bearing_changes_nothing_without_a_folded_rhombus_and_needs_the_c
         bending.linear_response(r, facets_bearing=True)
 
 
+def test_an_onset_band_is_the_gap_over_the_facets_height_and_leaves_the_unloaded_rig_and_its_readings():
+    """``onset_mm``: each stop's band is the gap closed at its facet's far edge, ``onset_mm / h`` (h the
+    height its stiffness uses), stops, folds and stiffness unchanged; the default rig's flap stands open
+    5.3 deg, far wider than a layer's band (0.1 mm over ~8 mm: ~0.7 deg), so the rig settles to the bit
+    as the sharp one's, and the bearing reading (which reads a stop sharp at the faces) is the same."""
+    import importlib
+
+    from yoshifab.errors import ParamError
+    from yoshifab.mechanics.facets import bearing
+
+    p, b = sample("110")
+    sharp, soft = facet_contact(b, p), facet_contact(b, p, onset_mm=0.1)
+    assert np.array_equal(sharp.stop_band, np.zeros(3))
+    for name in ("stops", "stop_sign", "stop_angle", "stop_k"):
+        assert np.array_equal(getattr(sharp, name), getattr(soft, name))
+    x = b.model.x0
+    (apex, j, kk, _), _ = soft.stops[2]
+    h = np.linalg.norm(np.cross(x[apex] - x[j], x[kk] - x[j])) / np.linalg.norm(x[kk] - x[j])
+    assert soft.stop_band[2] == pytest.approx(0.1 / h, rel=1e-12)
+    assert np.all((soft.stop_band > 0.005) & (soft.stop_band < 0.03))
+    with pytest.raises(ParamError, match="facet_onset_mm"):
+        facet_contact(b, p, onset_mm=-0.1)
+    bending = importlib.import_module("yoshifab.mechanics.bending")
+    _, r = rigged("110", "valley", True)
+    r1 = bending.rig(default_params(), "110", "valley", facet_contact=True, facet_onset_mm=0.1)
+    first = bending.facet_stops(r1)
+    assert np.all(r1.model.stop_band[first:] > 0) and np.all(r1.model.stop_band[:first] == 0)
+    assert np.array_equal(r1.u0, r.u0)
+    assert bending.linear_response(r1) == bending.linear_response(r)
+    assert np.all(bearing(r1.model, r1.u0, first).stop_band == 0)
+    assert bending.linear_response(r1, facets_bearing=True) == bending.linear_response(r, facets_bearing=True)
+
+
 @pytest.mark.slow
 def test_the_membrane_candidates_valley_order_is_broken_by_the_open_flap_and_holds_with_the_facets_bearing():
     """The sixth round's candidate (``--model membrane``) breaks 000 < 2 pop-out < 111 on a valley at the

@@ -277,3 +277,57 @@ def _stop_channels(b, p):
     m = b.model
     horizontal = {tuple(h) for h in m.hinges[b.groups["strip_horizontal"][1]].tolist()}
     return [p.d2_mm if tuple(a) in horizontal else p.d1_mm for a in m.stops[:, 0].tolist()]
+
+
+def test_a_stop_with_an_onset_band_against_its_closed_form():
+    """The same strip's stop with an onset band b: nothing until phi_c - b/2, then the moment
+    k s^2 / 2b (s = phi - phi_c + b/2; energy k s^3 / 6b, tangent k s / b), and past phi_c + b/2 the
+    sharp stop's moment k (phi - phi_c) and tangent k exactly (energy k/2 (phi - phi_c)^2 + k b^2 / 24);
+    the energy C1 and its tangent continuous at both ends of the band; force and tangent the energy's
+    derivatives (central differences) inside the band and past it; a zero band is the sharp stop to
+    the bit."""
+    from yoshifab.mechanics.elements import Model, dihedral, stop_response
+
+    x = np.array([[-1, 0.5, 0], [0, 0, 0], [0, 1, 0], [1, 0, 0], [1, 1, 0], [2, 0.5, 0.0]])
+    pair = [[0, 1, 2, 4], [1, 3, 4, 5]]
+    sign = [np.sign(dihedral(_rotated(x, w, a, b, 0.1), np.array([h]))[0] - math.pi) for h, w, a, b in
+            ((pair[0], 0, 2, 1), (pair[1], 5, 3, 4))]
+    k, phi_c, b = 7.0, 0.6, 0.2
+    fields = dict(stops=[pair], stop_sign=[sign], stop_angle=[phi_c], stop_k=[k])
+    m = Model(x, np.zeros((0, 2)), [], np.zeros((0, 4)), [], [], [], stop_band=[b], **fields)
+    sharp = Model(x, np.zeros((0, 2)), [], np.zeros((0, 4)), [], [], [], **fields)
+    for phi in (0.3, 0.49, 0.55, 0.6, 0.68, 0.71, 0.9, 1.5):
+        s = phi - phi_c + b / 2
+        e, mo, t = stop_response(m, np.array([phi]))
+        if s <= 0:
+            want = (0.0, 0.0, 0.0)
+        elif s < b:
+            want = (k * s**3 / (6 * b), k * s * s / (2 * b), k * s / b)
+        else:
+            want = (0.5 * k * (phi - phi_c) ** 2 + k * b * b / 24, k * (phi - phi_c), k)
+        assert (e, mo[0], t[0]) == pytest.approx(want, abs=1e-14)
+        if s >= b:  # past the band: bears as the sharp stop
+            _, mo_s, t_s = stop_response(sharp, np.array([phi]))
+            assert (mo[0], t[0]) == pytest.approx((mo_s[0], t_s[0]), abs=1e-14)
+    eps = 1e-9
+    for edge in (phi_c - b / 2, phi_c + b / 2):  # continuous energy, moment and tangent at both ends
+        lo, hi = stop_response(m, np.array([edge - eps])), stop_response(m, np.array([edge + eps]))
+        assert lo[0] == pytest.approx(hi[0], abs=1e-8)
+        assert lo[1][0] == pytest.approx(hi[1][0], abs=1e-7)
+        assert lo[2][0] == pytest.approx(hi[2][0], abs=1e-6)
+    for alpha, beta in ((0.2, 0.32), (0.3, 0.35), (0.4, 0.5), (-0.3, 1.2)):   # below, in, past the band
+        y = _rotated(_rotated(x, 0, 2, 1, alpha), 5, 3, 4, beta)
+        u = (y - x).ravel()
+        e, f, K = internal(m, u)
+        h = 1e-6
+        cols = [internal(m, u + h * dv)[1] - internal(m, u - h * dv)[1] for dv in np.eye(18)]
+        grad = [internal(m, u + h * dv)[0] - internal(m, u - h * dv)[0] for dv in np.eye(18)]
+        assert np.allclose(f, np.array(grad) / (2 * h), atol=1e-6)
+        assert np.allclose(K.toarray(), np.array(cols).T / (2 * h), atol=1e-5)
+        assert np.allclose(K.toarray(), K.toarray().T, atol=1e-12)
+        zero = Model(x, np.zeros((0, 2)), [], np.zeros((0, 4)), [], [], [], stop_band=[0.0], **fields)
+        for a_, b_ in zip(internal(zero, u)[1:], internal(sharp, u)[1:]):   # a zero band is the sharp stop
+            assert np.array_equal(getattr(a_, "toarray", lambda: a_)(), getattr(b_, "toarray", lambda: b_)())
+        assert internal(zero, u)[0] == internal(sharp, u)[0]
+    with pytest.raises(ValueError):
+        Model(x, np.zeros((0, 2)), [], np.zeros((0, 4)), [], [], [], stop_band=[-0.1], **fields)

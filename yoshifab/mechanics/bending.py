@@ -184,10 +184,13 @@ def settle(m: Model, u: np.ndarray, centre_state: str = "", steps: int = SETTLE_
 
 def rig(p: Params, centre_state: str = "111", load_side: str = "valley", span_mm: float | None = None,
         resolution: int = DEFAULT_RESOLUTION, annealed: bool = True, wall_contact: bool = False,
-        facet_contact: bool = FACET_CONTACT, vertex_web: str = "bars", settle_by: str = "continuation") -> Rig:
+        facet_contact: bool = FACET_CONTACT, vertex_web: str = "bars", settle_by: str = "continuation",
+        facet_onset_mm: float = 0.0) -> Rig:
     """The 5-module sample with centre ``centre_state`` in the 3-point rig, settled and unloaded
     (``wall_contact``: the crease walls' one-sided stops, ``model.build``; off by default, as for
     compression; ``facet_contact``: a folded rhombus's two facets bear on each other, ``facets``;
+    ``facet_onset_mm``: the gap over which that contact's moment rises from zero, ``facets.facet_contact``
+    (0, the default: sharp; opt-in, a layer height: the path can follow its onset);
     ``vertex_web``: the base round each vertex, "bars" or "membrane", ``model.build``; ``settle_by``: how
     the prestress is reached, ``prestress.SETTLES``).
 
@@ -218,7 +221,7 @@ def rig(p: Params, centre_state: str = "111", load_side: str = "valley", span_mm
     ends = np.concatenate([boom.bottom, boom.top])
     released = np.setdiff1d(m.fixed, (3 * ends[:, None] + np.arange(3)).ravel())
     if facet_contact:
-        m = facets.with_contact(m, facets.facet_contact(boom, q))
+        m = facets.with_contact(m, facets.facet_contact(boom, q, facet_onset_mm))
     rigged = dataclasses.replace(m, x0=np.vstack([x, new]), bars=np.vstack([m.bars, cap_bars]),
                                  bar_k=np.concatenate([m.bar_k, cap_k]), fixed=np.union1d(released, held))
     u = np.concatenate([u, np.zeros(3 * len(new))])
@@ -309,7 +312,8 @@ def flap(r: Rig) -> dict:
 def bending(p: Params, center_state: str = "111", load_side: str = "valley", span_mm: float | None = None,
             deflection_mm: float = 4.0, steps: int = 15, resolution: int = DEFAULT_RESOLUTION,
             annealed: bool = True, max_steps: int = 400, wall_contact: bool = False,
-            facet_contact: bool = FACET_CONTACT, vertex_web: str = "bars", settle_by: str = "continuation") -> dict:
+            facet_contact: bool = FACET_CONTACT, vertex_web: str = "bars", settle_by: str = "continuation",
+            facet_onset_mm: float = 0.0) -> dict:
     """The paper's 3-point bending: 5 modules (111, 111, S, 111, 111) simply supported, the ring
     fixture round the centre module pressed on a valley crease or on a vertex (module docstring).
 
@@ -325,6 +329,7 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
         max_steps: the most arcs (a 2 pop-out's path takes ~300 to its limit: its arcs stay short).
         wall_contact: the crease walls' one-sided stops (``rig``).
         facet_contact: a folded rhombus's facets bear on each other (``rig``, ``facets``).
+        facet_onset_mm: the gap over which that contact comes on (``rig``; 0: sharp).
         vertex_web: the base round each vertex, "bars" (default) or "membrane" (``rig``).
         settle_by: how the prestress is reached (``rig``; ``prestress.SETTLES``).
 
@@ -337,7 +342,7 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
         raise ParamError("deflection_mm", f"{deflection_mm!r} must be > 0", "give deflection_mm=4 (the default)")
     t0 = time.perf_counter()
     r = rig(p, center_state, load_side, span_mm, resolution, annealed, wall_contact, facet_contact, vertex_web,
-            settle_by)
+            settle_by, facet_onset_mm)
     lin = linear_response(r)
     f = np.zeros(r.model.n_dofs)
     f[r.ring_dofs] = -1.0 / len(r.ring)  # 1 N in all along -x; f . u is then the ring's travel
@@ -356,7 +361,8 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
         "inputs": inputs(dataclasses.replace(p, modules=5), states=["111", "111", centre_state, "111", "111"],
                          center_state=centre_state, load_side=load_side, span_mm=r.span_mm,
                          deflection_mm=float(deflection_mm), steps=steps, wall_contact=wall_contact,
-                         facet_contact=facet_contact, vertex_web=vertex_web, settle_by=settle_by),
+                         facet_contact=facet_contact, vertex_web=vertex_web, settle_by=settle_by,
+                         **({"facet_onset_mm": float(facet_onset_mm)} if facet_onset_mm else {})),
         "model": {**describe(r.boom, r.annealed),
                   "supports": f"simply supported: rigid caps on the end rings, pinned on the bending axis "
                               f"{r.span_mm:.1f} mm apart (base a pin, top a roller along the chord); "

@@ -22,7 +22,12 @@ grows as the fold closes on the side the stop guards), energy ``k/2 max(0, phi -
 until the fold reaches the contact angle ``phi_c``, a spring beyond it (``stack.Stack.wall_contact``:
 the crease walls meeting). Its force and tangent are the chain rule through the same dihedral
 derivatives; the tangent is taken as zero at ``phi = phi_c`` exactly (a state built at its contact is
-not stiffened by it).
+not stiffened by it). A stop may have an *onset band* ``b`` (rad, ``stop_band``; zero by default: the
+sharp stop above, to the bit): its moment then rises from zero continuously over ``phi_c - b/2 ..
+phi_c + b/2``, ``M = k s^2 / 2b`` with ``s = phi - phi_c + b/2`` (energy ``k s^3 / 6b``, tangent ``k s /
+b``), and beyond the band is the sharp stop's, ``M = k (phi - phi_c)`` (energy ``k/2 (phi - phi_c)^2 + k
+b^2 / 24``, tangent ``k``): the same bearing once closed, a tangent that rises from zero to ``k`` over
+the band instead of jumping (a path follower's Newton steps can cross it).
 
 A *membrane* is a coupled pair network (``web.pair_coupling``: the base round a vertex, its condensed
 plane-stress stiffness carried on the distances between its nodes): up to ``WEB_NODES`` nodes, the
@@ -54,7 +59,7 @@ _SYM_P, _SYM_Q = np.array([0, 0, 0, 1, 1, 2]), np.array([0, 1, 2, 1, 2, 2])
 WEB_NODES = 8
 
 __all__ = ["Model", "bar_lengths", "energy", "dihedral", "dihedral_derivatives", "free_dofs", "internal", "mesh_bars_hinges",
-           "rows_cross", "rows_dot", "rows_norm", "stop_folds"]
+           "rows_cross", "rows_dot", "rows_norm", "stop_folds", "stop_response"]
 
 
 @dataclass(frozen=True)
@@ -74,6 +79,7 @@ class Model:
         stop_sign: (S, 2) +-1, each hinge's turn counted towards the guarded side.
         stop_angle: (S,) the contact fold phi_c, rad.
         stop_k: (S,) the stop's rotational stiffness beyond contact, N*mm/rad (times its length).
+        stop_band: (S,) each stop's onset band, rad (zero: sharp; the module docstring).
         webs: (W, WEB_NODES) int the membrane elements' nodes (none by default).
         web_pairs: (W, P, 2) int each membrane's pairs, as indices into its ``webs`` row.
         web_q: (W, P, P) each membrane's coupling ``Q``, N/mm (zero rows for padded pairs).
@@ -90,6 +96,7 @@ class Model:
     stop_sign: np.ndarray = None
     stop_angle: np.ndarray = None
     stop_k: np.ndarray = None
+    stop_band: np.ndarray = None
     webs: np.ndarray = None
     web_pairs: np.ndarray = None
     web_q: np.ndarray = None
@@ -108,6 +115,8 @@ class Model:
         for name in ("stop_sign", "stop_angle", "stop_k"):
             v = getattr(self, name)
             put(self, name, np.asarray([] if v is None else v, dtype=float).reshape((-1, 2) if name == "stop_sign" else -1))
+        put(self, "stop_band", np.zeros(len(self.stops)) if self.stop_band is None
+            else np.asarray(self.stop_band, dtype=float).reshape(-1))
         put(self, "webs", np.asarray([] if self.webs is None else self.webs, dtype=np.int64).reshape(-1, WEB_NODES))
         npair = 0 if self.web_q is None else np.asarray(self.web_q).shape[-1]
         put(self, "web_pairs", np.asarray([] if self.web_pairs is None else self.web_pairs,
@@ -116,8 +125,10 @@ class Model:
         n = len(self.x0)
         if len(self.webs) and (self.web_lengths(self.x0) == 0.0).any():
             raise ValueError("a membrane pair has zero length")
-        if not len(self.stop_sign) == len(self.stop_angle) == len(self.stop_k) == len(self.stops):
-            raise ValueError(f"stop_sign / stop_angle / stop_k need {len(self.stops)} entries, one per stop")
+        if not len(self.stop_sign) == len(self.stop_angle) == len(self.stop_k) == len(self.stop_band) == len(self.stops):
+            raise ValueError(f"stop_sign / stop_angle / stop_k / stop_band need {len(self.stops)} entries, one per stop")
+        if (self.stop_band < 0.0).any() or not np.isfinite(self.stop_band).all():
+            raise ValueError("stop_band must be finite and >= 0")
         if len(self.bar_k) != len(self.bars):
             raise ValueError(f"bar_k has {len(self.bar_k)} entries for {len(self.bars)} bars")
         if len(self.hinge_k) != len(self.hinges) or len(self.hinge_rest) != len(self.hinges):
@@ -378,22 +389,38 @@ def stop_folds(model: Model, x: np.ndarray) -> np.ndarray:
     return np.sum(model.stop_sign * (theta - np.pi), axis=1)
 
 
+def stop_response(model: Model, phi: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """The stops' energy (summed) and (S,) each one's moment ``dE/dphi`` and tangent ``d2E/dphi2`` at
+    its fold ``phi`` (the module docstring: sharp where ``stop_band`` is zero, the smooth onset over the
+    band elsewhere; all sharp, the figures are the sharp stop's arithmetic to the bit)."""
+    k, b = model.stop_k, model.stop_band
+    over = np.maximum(phi - model.stop_angle, 0.0)
+    if not (b > 0.0).any():                                                 # every stop sharp
+        return 0.5 * float(np.dot(k, over ** 2)), k * over, k * (over > 0.0)
+    s = phi - model.stop_angle + 0.5 * b
+    ramp = (s > 0.0) & (s < b)
+    past = (s >= b) & (s > 0.0)
+    bb = np.where(ramp, b, 1.0)
+    e = np.where(ramp, k * s ** 3 / (6.0 * bb), np.where(past, 0.5 * k * over ** 2 + k * b * b / 24.0, 0.0))
+    moment = np.where(ramp, k * s * s / (2.0 * bb), np.where(past, k * over, 0.0))
+    tangent = np.where(ramp, k * s / bb, np.where(past, k, 0.0))
+    return float(e.sum()), moment, tangent
+
+
 def _stop_terms(model: Model, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
     """The stops' energy, (S*24,) force and (S*24*24,) tangent entries at positions ``x``."""
     n = len(model.stops)
     theta, grad, hess = dihedral_derivatives(x, model.stops.reshape(-1, 4))
     sign = model.stop_sign.reshape(-1)
     phi = np.sum((sign * (theta - np.pi)).reshape(n, 2), axis=1)
-    over = np.maximum(phi - model.stop_angle, 0.0)
-    active = (over > 0.0).astype(float)
-    moment = model.stop_k * over                                            # N*mm
+    e, moment, tangent = stop_response(model, phi)                          # N*mm, N*mm, N*mm/rad
     g = (sign[:, None] * grad).reshape(n, 24)                               # d phi / d x, both hinges
     hd = np.zeros((n, 2, 12, 2, 12))
     hs = (sign[:, None, None] * hess).reshape(n, 2, 12, 12)
     hd[:, 0, :, 0], hd[:, 1, :, 1] = hs[:, 0], hs[:, 1]
     k = (moment[:, None, None] * hd.reshape(n, 24, 24)
-         + (active * model.stop_k)[:, None, None] * g[:, :, None] * g[:, None, :])
-    return 0.5 * float(np.dot(model.stop_k, over ** 2)), (moment[:, None] * g).ravel(), k.ravel()
+         + tangent[:, None, None] * g[:, :, None] * g[:, None, :])
+    return e, (moment[:, None] * g).ravel(), k.ravel()
 
 
 def _web_terms(model: Model, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
@@ -426,8 +453,7 @@ def energy(model: Model, u: np.ndarray) -> float:
     if len(model.hinges):
         e += 0.5 * float(np.dot(model.hinge_k, (dihedral(x, model.hinges) - model.hinge_rest) ** 2))
     if len(model.stops):
-        over = np.maximum(stop_folds(model, x) - model.stop_angle, 0.0)
-        e += 0.5 * float(np.dot(model.stop_k, over ** 2))
+        e += stop_response(model, stop_folds(model, x))[0]
     if len(model.webs):
         delta = model.web_lengths(x) - model.web_rest_mm
         e += 0.5 * float(np.einsum("wp,wpq,wq->", delta, model.web_q, delta))

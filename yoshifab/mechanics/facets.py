@@ -23,6 +23,14 @@ plane out to its cover), over the facet (base ``L`` on the diagonal, height ``h`
 per radian, its second moment about its base (the full-face bound: the contact is taken to meet the
 whole face at once). B turned rigidly about the diagonal presses the diagonal's stops and the apex stop
 together, so each family carries half of it: a segment ``l h^3 / (24 c)``, the apex ``L h^3 / (24 c)``.
+
+The onset (opt-in, ``onset_mm``; zero, the default, is the sharp stop): the printed faces are not the
+planes the model's are, so they meet over a gap, not at one fold; a stop given ``onset_mm`` takes its
+moment up from zero over a band of folds ``onset_mm / h`` wide (``elements``' onset band, centred on
+the contact fold: the faces' far edge, ``h`` from the diagonal, closing ``onset_mm``), and beyond it
+bears exactly as the sharp one. A layer height (``p.layer_mm``, 0.1 mm) is the print's scale for it.
+A sharp stop as stiff as the layer stack's is one the arc length cannot pass (docs/mechanics.md, "The
+2 pop-out's open flap"); the band gives its tangent a ramp to climb instead of a jump.
 """
 from __future__ import annotations
 
@@ -31,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ParamError
 from ..params import Params
 from .elements import Model, dihedral, dihedral_derivatives, stop_folds
 from .floor import triangle_heights
@@ -75,6 +84,7 @@ class FacetContact:
         stop_sign: (S, 2) +-1, each hinge's turn counted in the sense the fold closes.
         stop_angle: (S,) the contact fold: the built one, rad.
         stop_k: (S,) the contact's rotational stiffness, N*mm/rad.
+        stop_band: (S,) the onset band, rad (``onset_mm / h``; zeros: sharp).
     """
 
     pairs: np.ndarray
@@ -82,6 +92,11 @@ class FacetContact:
     stop_sign: np.ndarray
     stop_angle: np.ndarray
     stop_k: np.ndarray
+    stop_band: np.ndarray = None
+
+    def __post_init__(self):
+        if self.stop_band is None:
+            object.__setattr__(self, "stop_band", np.zeros(len(self.stop_k)))
 
 
 def folded_pairs(boom) -> np.ndarray:
@@ -101,11 +116,18 @@ def folded_pairs(boom) -> np.ndarray:
     return np.array(out, dtype=np.int64).reshape(-1, 2)
 
 
-def facet_contact(boom, p: Params) -> FacetContact:
+def facet_contact(boom, p: Params, onset_mm: float = 0.0) -> FacetContact:
     """The contact of every rhombus of ``boom`` (a ``model.Boom`` of design ``p``) folded flat
     (``folded_pairs``): a stop on each segment of its diagonal's crease strip, and one at the collapsed
     vertex, on the angle between the two facets' apex planes about the diagonal (``_apex_stop``; the
-    module docstring)."""
+    module docstring). ``onset_mm``: the faces' gap over which each stop's moment rises from zero
+    (its band ``onset_mm / h``, ``h`` the facet's height in its stiffness; zero: sharp).
+
+    Raises:
+        ParamError: a negative or non-finite ``onset_mm``.
+    """
+    if not (np.isfinite(onset_mm) and onset_mm >= 0.0):
+        raise ParamError("facet_onset_mm", f"{onset_mm!r} must be >= 0", "give 0 (sharp) or a layer height, 0.1")
     m = boom.model
     per = int(boom.panel_node.sum()) // len(boom.facets)
     pairs = folded_pairs(boom)
@@ -123,7 +145,7 @@ def facet_contact(boom, p: Params) -> FacetContact:
             for ib in on_b:
                 if len(strip_a & set(hinges[ib].tolist())) == 2:          # the same segment across the strip
                     rows.append((ia, ib))
-    stops, sign, built, k = [], [], [], []
+    stops, sign, built, k, band = [], [], [], [], []
     if rows:
         ia, ib = np.array(rows).T
         stops.append(np.stack([hinges[ia], hinges[ib]], axis=1))
@@ -134,11 +156,13 @@ def facet_contact(boom, p: Params) -> FacetContact:
         h = triangle_heights(m.x0, tri)
         l = np.linalg.norm(m.x0[hinges[ia, 2]] - m.x0[hinges[ia, 1]], axis=1)
         k.append(l * h**3 / (24.0 * face_compliance(p)))          # half the face (module docstring)
+        band.append(onset_mm / h)
     for a, b in pairs:
         stop, h, l = _apex_stop(boom, a, b, per)
         stops.append(stop[None])
         sign.append(np.ones((1, 2)))
         k.append(np.array([l * h**3 / (24.0 * face_compliance(p))]))
+        band.append(np.array([onset_mm / h]))
     if not stops:
         empty = np.zeros((0,))
         return FacetContact(pairs, np.zeros((0, 2, 4), np.int64), np.zeros((0, 2)), empty, empty)
@@ -155,7 +179,7 @@ def facet_contact(boom, p: Params) -> FacetContact:
             sign[len(rows) + q] = np.sign(towards) or 1.0
     turn = dihedral(m.x0, stops.reshape(-1, 4)).reshape(-1, 2) - np.pi
     built = np.sum(sign * turn, axis=1)
-    return FacetContact(pairs, stops, sign, built, np.concatenate(k))
+    return FacetContact(pairs, stops, sign, built, np.concatenate(k), np.concatenate(band))
 
 
 def _apex_stop(boom, a: int, b: int, per: int):
@@ -188,7 +212,8 @@ def with_contact(model: Model, contact: FacetContact) -> Model:
         model, stops=np.concatenate([model.stops, contact.stops]),
         stop_sign=np.concatenate([model.stop_sign, contact.stop_sign]),
         stop_angle=np.concatenate([model.stop_angle, contact.stop_angle]),
-        stop_k=np.concatenate([model.stop_k, contact.stop_k]))
+        stop_k=np.concatenate([model.stop_k, contact.stop_k]),
+        stop_band=np.concatenate([model.stop_band, contact.stop_band]))
 
 
 def gaps(model: Model, u: np.ndarray, first: int) -> np.ndarray:
@@ -214,10 +239,12 @@ def bearing(model: Model, u: np.ndarray, first: int, which: np.ndarray | None = 
     displacement ``u``: each one's contact moved to its fold there, ``BEARING_RAD`` short of it, so that
     its tangent at ``u`` is the pressed face's and its moment nothing. The reading of a folded rhombus
     whose two facets lie on each other at ``u``, where the model's has sprung open (docs/mechanics.md,
-    "The 2 pop-out's open flap"); the contact stays one-sided (it bears only as the fold closes)."""
-    angle = model.stop_angle.copy()
+    "The 2 pop-out's open flap"); the contact stays one-sided (it bears only as the fold closes). A
+    moved stop is read sharp (its onset band, if any, dropped: the faces already lie on each other)."""
+    angle, band = model.stop_angle.copy(), model.stop_band.copy()
     x = model.x0 + np.asarray(u, float).reshape(-1, 3)
     moved = stop_folds(model, x)[first:] - BEARING_RAD
     which = np.ones(len(moved), bool) if which is None else np.asarray(which, bool)
     angle[first:] = np.where(which, moved, angle[first:])
-    return dataclasses.replace(model, stop_angle=angle)
+    band[first:] = np.where(which, 0.0, band[first:])
+    return dataclasses.replace(model, stop_angle=angle, stop_band=band)

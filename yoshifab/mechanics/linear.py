@@ -157,7 +157,7 @@ def _group_matrices(boom, d1: float, d2: float) -> tuple[list, list, dict, dict]
     cap = np.arange(len(boom.model.bars), len(m.bars))
     # The groups are bars and hinges only: a model's stops and membranes (none in the default build)
     # would otherwise be counted once in every group's part.
-    m = dataclasses.replace(m, stops=None, stop_sign=None, stop_angle=None, stop_k=None, webs=None,
+    m = dataclasses.replace(m, stops=None, stop_sign=None, stop_angle=None, stop_k=None, stop_band=None, webs=None,
                             web_pairs=None, web_q=None)
     for g in GROUPS:
         bi, hi = boom.groups[g]
