@@ -12,13 +12,14 @@ this script scales ``facets.face_compliance`` for the run). ``--onset MM``: the 
 (``bending(..., facet_onset_mm=MM)``, ``facets.facet_contact``; 0, sharp, by default). ``--states``: other
 centres (000 and 111 have no folded rhombus: the contact adds nothing; their curves are the order's
 ends). The path stiffness ``k_after`` is the secant of the curve over its last 1.5 mm (past the
-2 pop-out's onset, ~2.5 mm, on the candidate's valley). ``--model membrane``: the sixth round's candidate
+2 pop-out's onset, ~2.5 mm, on the candidate's valley; ``--window``); ``--curves F`` keeps the curves. ``--model membrane``: the sixth round's candidate
 (``mechanics/presets.py``; ~1 min of CPU per case). CPU seconds per case (``resource.getrusage``).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import resource
 import sys
@@ -48,6 +49,8 @@ def main() -> None:
     ap.add_argument("--onset", type=float, nargs="+", default=[0.0])
     ap.add_argument("--states", nargs="+", default=["110"])
     ap.add_argument("--deflection", type=float, default=4.0)
+    ap.add_argument("--window", type=float, default=1.5, help="k_after's window: the curve's last WINDOW mm")
+    ap.add_argument("--curves", help="append each case's curve to this file (JSON lines)")
     a = ap.parse_args()
     p, opts = preset(default_params(), a.model)
     full = facets.face_compliance
@@ -58,7 +61,7 @@ def main() -> None:
             d = bending(p, state, side, deflection_mm=a.deflection, max_steps=a.arcs, facet_contact=True,
                         facet_onset_mm=onset, **opts)
             x, F = np.array(d["curve"]["displacement_mm"]), np.array(d["curve"]["load_N"])
-            back = x >= x[-1] - 1.5
+            back = x >= x[-1] - a.window
             k_after = float(np.polyfit(x[back], F[back], 1)[0]) if back.sum() > 2 else float("nan")
             lim = d["first_limit"]
             snaps = ", ".join(f"{e['load_N']:.2f} N at {e['displacement_mm']:.2f} mm (-{e['drop_N']:.2f} N)"
@@ -67,8 +70,12 @@ def main() -> None:
                   + (f"{lim['load_N']:.2f} N = {lim['moment_Nmm']:.0f} N mm at {math.degrees(lim['angle_rad']):.2f} deg"
                      if lim else "none")
                   + f"; snaps [{snaps}]; max {max(d['curve']['load_N']):.2f} N; end {x[-1]:.2f} mm {F[-1]:.2f} N; "
-                  + f"k_after {k_after:.2f} N/mm ({max(x[-1] - 1.5, 0):.2f}-{x[-1]:.2f} mm); {d['stopped']}; "
+                  + f"k_after {k_after:.2f} N/mm ({max(x[-1] - a.window, 0):.2f}-{x[-1]:.2f} mm); {d['stopped']}; "
                   + f"{len(x)} points; {cpu() - t:.1f} s CPU", flush=True)
+            if a.curves:
+                with open(a.curves, "a") as out:
+                    out.write(json.dumps({"model": a.model, "soften": soften, "onset_mm": onset, "centre": state,
+                                          "side": side, **d["curve"]}) + "\n")
     facets.face_compliance = full
 
 

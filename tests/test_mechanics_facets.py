@@ -239,8 +239,8 @@ def test_facets_bearing_changes_nothing_without_a_folded_rhombus_and_needs_the_c
 def test_an_onset_band_is_the_gap_over_the_facets_height_and_leaves_the_unloaded_rig_and_its_readings():
     """``onset_mm``: each stop's band is the gap closed at its facet's far edge, ``onset_mm / h`` (h the
     height its stiffness uses), stops, folds and stiffness unchanged; the default rig's flap stands open
-    5.3 deg, far wider than a layer's band (0.1 mm over ~8 mm: ~0.7 deg), so the rig settles to the bit
-    as the sharp one's, and the bearing reading (which reads a stop sharp at the faces) is the same."""
+    5.3 deg, far wider than a layer's band (0.1 mm over the 14.1 mm facet: 0.41 deg), so the rig settles
+    to the bit as the sharp one's, and the bearing reading (which reads a stop sharp at the faces) is the same."""
     import importlib
 
     from yoshifab.errors import ParamError
