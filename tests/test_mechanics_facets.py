@@ -286,3 +286,22 @@ def test_the_membrane_candidates_valley_order_is_broken_by_the_open_flap_and_hol
     k_bearing = bending.linear_response(r, facets_bearing=True)["load_point_stiffness_N_per_mm"]
     assert k["000"] < k_bearing < k["111"]
     assert k_bearing == pytest.approx(6.538, abs=0.01)
+
+
+@pytest.mark.slow
+def test_the_candidates_valley_path_passes_the_facets_onset_with_a_layer_high_band():
+    """With the layer stack's full contact stiffness the arc length stops at the facets' onset (2.47 mm,
+    docs/mechanics.md); with an onset band of a layer (0.1 mm) the candidate's 2 pop-out on a valley is
+    followed to 4 mm with no limit: 1.47 N/mm while the flap shuts (to ~2.4 mm), then bearing at 5-6.5
+    N/mm (the bearing reading at the rig: 6.54), 12.6 N at 4 mm. About 60 s of CPU."""
+    from yoshifab.mechanics.bending import bending
+    from yoshifab.mechanics.presets import preset
+
+    p, opts = preset(default_params(), "membrane")
+    d = bending(p, "110", "valley", deflection_mm=4.0, max_steps=300, facet_contact=True, facet_onset_mm=0.1, **opts)
+    x, F = np.array(d["curve"]["displacement_mm"]), np.array(d["curve"]["load_N"])
+    assert d["stopped"] is None and x[-1] >= 4.0 and d["first_limit"] is None and not d["snap_throughs"]
+    slope = lambda a, b: np.polyfit(x[(x >= a) & (x <= b)], F[(x >= a) & (x <= b)], 1)[0]  # noqa: E731
+    assert slope(0.0, 2.0) == pytest.approx(1.47, abs=0.05)           # the open flap shutting
+    assert 5.0 < slope(2.7, 4.1) < 6.5                                  # the facets bearing (5.80)
+    assert F[-1] == pytest.approx(12.63, abs=0.2)
