@@ -181,3 +181,127 @@ def test_the_unloaded_rig_does_not_feel_the_contact():
     assert lb == pytest.approx(la, rel=1e-9)
     x = b.model.x0 + b.u0.reshape(-1, 3)
     assert np.all(stop_folds(b.model, x) < b.model.stop_angle)
+
+
+@lru_cache(maxsize=None)
+def rigged(centre: str, side: str, facet_contact: bool, model: str = "bars"):
+    import importlib
+
+    from yoshifab.mechanics.presets import preset
+
+    bending = importlib.import_module("yoshifab.mechanics.bending")
+    p, opts = preset(default_params(), model)
+    return bending, bending.rig(p, centre, side, facet_contact=facet_contact, **opts)
+
+
+def test_the_2_popouts_folded_rhombus_stands_open_at_the_rig_and_the_valley_load_shuts_it():
+    """The anneal's prestress springs the folded rhombus open (its diagonal's rest is 000's 142 deg fold,
+    the rhombus is folded flat): at the settled rig its facets stand 5.3 deg apart on the diagonal and 4.0
+    at the collapsed vertex, and the valley ring (on the compressed side of the bend) shuts them, 14.2
+    and 4.1 deg per mm of travel, so they would bear after 0.37 mm. The unloaded rig's stiffness is the
+    open flap's (2.98 N/mm, the stiffness table's); with the facets bearing it is 8.65 N/mm."""
+    bending, r = rigged("110", "valley", True)
+    fl = bending.flap(r)
+    gap, rate = np.array(fl["gap_deg"]), np.array(fl["closing_deg_per_mm"])
+    assert len(gap) == 3 and np.all(gap > 0)                       # two diagonal segments and the apex
+    assert gap[:2] == pytest.approx(5.254, abs=0.01) and gap[2] == pytest.approx(4.006, abs=0.01)
+    assert np.all(rate > 0) and rate[0] == pytest.approx(14.22, abs=0.05)
+    assert fl["travel_mm"] == pytest.approx(gap[0] / rate[0]) and fl["travel_mm"] == pytest.approx(0.369, abs=0.005)
+    k_open = bending.linear_response(r)["load_point_stiffness_N_per_mm"]
+    k_bearing = bending.linear_response(r, facets_bearing=True)["load_point_stiffness_N_per_mm"]
+    assert k_open == pytest.approx(2.978, abs=0.001)
+    assert k_bearing == pytest.approx(8.647, abs=0.01) and k_bearing > 2.5 * k_open
+
+
+def test_facets_bearing_changes_nothing_without_a_folded_rhombus_and_needs_the_contact_built():
+    """A 111 centre has no folded pair: bearing reads the same figures to the bit; nor does a 2 pop-out
+    loaded on a vertex, whose travel opens the flap further (the contact is one-sided). A 2 pop-out's
+    rig built without its contact cannot be read with the facets bearing."""
+    from yoshifab.errors import ParamError
+    from yoshifab.mechanics.facets import bearing, gaps
+
+    bending, r = rigged("111", "valley", False)
+    assert bending.linear_response(r, facets_bearing=True) == bending.linear_response(r)
+    assert bending.flap(r) == {"gap_deg": [], "closing_deg_per_mm": [], "travel_mm": None}
+    _, r = rigged("110", "valley", True)
+    first = bending.facet_stops(r)
+    b = bearing(r.model, r.u0, first)
+    assert np.allclose(gaps(b, r.u0, first), -1e-9, rtol=0, atol=1e-13)   # a hair past contact
+    assert np.array_equal(b.stop_angle[:first], r.model.stop_angle[:first])
+    _, r = rigged("110", "vertex", True)           # the folded rhombus on the stretched side: it opens
+    assert np.all(np.array(bending.flap(r)["closing_deg_per_mm"]) < 0) and bending.flap(r)["travel_mm"] is None
+    assert bending.linear_response(r, facets_bearing=True) == bending.linear_response(r)   # one-sided: none bears
+    _, r = rigged("110", "valley", False)
+    with pytest.raises(ParamError, match="facet_contact"):
+        bending.linear_response(r, facets_bearing=True)
+
+
+def test_an_onset_band_is_the_gap_over_the_facets_height_and_leaves_the_unloaded_rig_and_its_readings():
+    """``onset_mm``: each stop's band is the gap closed at its facet's far edge, ``onset_mm / h`` (h the
+    height its stiffness uses), stops, folds and stiffness unchanged; the default rig's flap stands open
+    5.3 deg, far wider than a layer's band (0.1 mm over the 14.1 mm facet: 0.41 deg), so the rig settles
+    to the bit as the sharp one's, and the bearing reading (which reads a stop sharp at the faces) is the same."""
+    import importlib
+
+    from yoshifab.errors import ParamError
+    from yoshifab.mechanics.facets import bearing
+
+    p, b = sample("110")
+    sharp, soft = facet_contact(b, p), facet_contact(b, p, onset_mm=0.1)
+    assert np.array_equal(sharp.stop_band, np.zeros(3))
+    for name in ("stops", "stop_sign", "stop_angle", "stop_k"):
+        assert np.array_equal(getattr(sharp, name), getattr(soft, name))
+    x = b.model.x0
+    (apex, j, kk, _), _ = soft.stops[2]
+    h = np.linalg.norm(np.cross(x[apex] - x[j], x[kk] - x[j])) / np.linalg.norm(x[kk] - x[j])
+    assert soft.stop_band[2] == pytest.approx(0.1 / h, rel=1e-12)
+    assert np.all((soft.stop_band > 0.005) & (soft.stop_band < 0.03))
+    with pytest.raises(ParamError, match="facet_onset_mm"):
+        facet_contact(b, p, onset_mm=-0.1)
+    bending = importlib.import_module("yoshifab.mechanics.bending")
+    _, r = rigged("110", "valley", True)
+    r1 = bending.rig(default_params(), "110", "valley", facet_contact=True, facet_onset_mm=0.1)
+    first = bending.facet_stops(r1)
+    assert np.all(r1.model.stop_band[first:] > 0) and np.all(r1.model.stop_band[:first] == 0)
+    assert np.array_equal(r1.u0, r.u0)
+    assert bending.linear_response(r1) == bending.linear_response(r)
+    assert np.all(bearing(r1.model, r1.u0, first).stop_band == 0)
+    assert bending.linear_response(r1, facets_bearing=True) == bending.linear_response(r, facets_bearing=True)
+
+
+@pytest.mark.slow
+def test_the_membrane_candidates_valley_order_is_broken_by_the_open_flap_and_holds_with_the_facets_bearing():
+    """The sixth round's candidate (``--model membrane``) breaks 000 < 2 pop-out < 111 on a valley at the
+    unloaded rig (1.70, 1.46, 10.84 N/mm): its softer vertex membrane lets the prestress spring the folded
+    rhombus 12-14 deg open, and the ring must travel ~1.7 mm to shut it. With the facets bearing the
+    order holds (1.70 < 6.54 < 10.84). About 50 s of CPU."""
+    k = {}
+    for c in ("000", "110", "111"):
+        bending, r = rigged(c, "valley", True, "membrane")
+        k[c] = bending.linear_response(r)["load_point_stiffness_N_per_mm"]
+    assert k["000"] == pytest.approx(1.699, abs=0.005) and k["111"] == pytest.approx(10.84, abs=0.02)
+    assert k["110"] == pytest.approx(1.464, abs=0.005) and k["110"] < k["000"]          # the break, as found
+    fl = bending.flap(r := rigged("110", "valley", True, "membrane")[1])
+    assert min(fl["gap_deg"]) > 10.0 and np.all(np.array(fl["closing_deg_per_mm"]) > 0) and fl["travel_mm"] > 1.5
+    k_bearing = bending.linear_response(r, facets_bearing=True)["load_point_stiffness_N_per_mm"]
+    assert k["000"] < k_bearing < k["111"]
+    assert k_bearing == pytest.approx(6.538, abs=0.01)
+
+
+@pytest.mark.slow
+def test_the_candidates_valley_path_passes_the_facets_onset_with_a_layer_high_band():
+    """With the layer stack's full contact stiffness the arc length stops at the facets' onset (2.47 mm,
+    docs/mechanics.md); with an onset band of a layer (0.1 mm) the candidate's 2 pop-out on a valley is
+    followed to 4 mm with no limit: 1.47 N/mm while the flap shuts (to ~2.4 mm), then bearing at 5-6.5
+    N/mm (the bearing reading at the rig: 6.54), 12.6 N at 4 mm. About 60 s of CPU."""
+    from yoshifab.mechanics.bending import bending
+    from yoshifab.mechanics.presets import preset
+
+    p, opts = preset(default_params(), "membrane")
+    d = bending(p, "110", "valley", deflection_mm=4.0, max_steps=300, facet_contact=True, facet_onset_mm=0.1, **opts)
+    x, F = np.array(d["curve"]["displacement_mm"]), np.array(d["curve"]["load_N"])
+    assert d["stopped"] is None and x[-1] >= 4.0 and d["first_limit"] is None and not d["snap_throughs"]
+    slope = lambda a, b: np.polyfit(x[(x >= a) & (x <= b)], F[(x >= a) & (x <= b)], 1)[0]  # noqa: E731
+    assert slope(0.0, 2.0) == pytest.approx(1.47, abs=0.05)           # the open flap shutting
+    assert 5.0 < slope(2.7, 4.1) < 6.5                                  # the facets bearing (5.80)
+    assert F[-1] == pytest.approx(12.63, abs=0.2)

@@ -184,10 +184,13 @@ def settle(m: Model, u: np.ndarray, centre_state: str = "", steps: int = SETTLE_
 
 def rig(p: Params, centre_state: str = "111", load_side: str = "valley", span_mm: float | None = None,
         resolution: int = DEFAULT_RESOLUTION, annealed: bool = True, wall_contact: bool = False,
-        facet_contact: bool = FACET_CONTACT, vertex_web: str = "bars", settle_by: str = "continuation") -> Rig:
+        facet_contact: bool = FACET_CONTACT, vertex_web: str = "bars", settle_by: str = "continuation",
+        facet_onset_mm: float = 0.0) -> Rig:
     """The 5-module sample with centre ``centre_state`` in the 3-point rig, settled and unloaded
     (``wall_contact``: the crease walls' one-sided stops, ``model.build``; off by default, as for
     compression; ``facet_contact``: a folded rhombus's two facets bear on each other, ``facets``;
+    ``facet_onset_mm``: the gap over which that contact's moment rises from zero, ``facets.facet_contact``
+    (0, the default: sharp; opt-in, a layer height: the path can follow its onset);
     ``vertex_web``: the base round each vertex, "bars" or "membrane", ``model.build``; ``settle_by``: how
     the prestress is reached, ``prestress.SETTLES``).
 
@@ -218,7 +221,7 @@ def rig(p: Params, centre_state: str = "111", load_side: str = "valley", span_mm
     ends = np.concatenate([boom.bottom, boom.top])
     released = np.setdiff1d(m.fixed, (3 * ends[:, None] + np.arange(3)).ravel())
     if facet_contact:
-        m = facets.with_contact(m, facets.facet_contact(boom, q))
+        m = facets.with_contact(m, facets.facet_contact(boom, q, facet_onset_mm))
     rigged = dataclasses.replace(m, x0=np.vstack([x, new]), bars=np.vstack([m.bars, cap_bars]),
                                  bar_k=np.concatenate([m.bar_k, cap_k]), fixed=np.union1d(released, held))
     u = np.concatenate([u, np.zeros(3 * len(new))])
@@ -245,8 +248,41 @@ def unit_travel(r: Rig):
     return K, u
 
 
-def linear_response(r: Rig) -> dict:
-    """The ring's linear stiffness and the bending stiffness at the unloaded rig (``unit_travel``)."""
+def facet_stops(r: Rig) -> int:
+    """The index of the rig's first facet-contact stop (``rig(..., facet_contact=True)`` appends them
+    after the walls'): ``len(r.model.stops)`` when it has none.
+
+    Raises:
+        ParamError: the sample has a folded rhombus but the rig was built without its contact.
+    """
+    first = len(r.boom.model.stops)
+    if len(r.model.stops) == first and len(facets.folded_pairs(r.boom)):
+        raise ParamError("facet_contact", "the rig was built without its folded rhombus's contact",
+                         "build it with rig(..., facet_contact=True)")
+    return first
+
+
+def linear_response(r: Rig, facets_bearing: bool = False) -> dict:
+    """The ring's linear stiffness and the bending stiffness at the unloaded rig (``unit_travel``).
+
+    ``facets_bearing``: read them with a folded rhombus's two facets bearing on each other at the
+    unloaded rig (``facets.bearing``; the rig built with ``facet_contact=True``), where the anneal's
+    prestress has sprung its fold open (``flap``): the stiffness the ring meets once its travel has shut
+    the flap (a valley load; on a vertex the travel opens it and nothing bears). Off (the default), the
+    figures are the open flap's, as the rig is."""
+    if facets_bearing:
+        # One-sided: a stop the ring's travel opens does not bear; the set that bears is the one whose
+        # stops all close along the travel it gives (found in a few passes; none on a vertex load).
+        first, base = facet_stops(r), r
+        which = np.ones(len(r.model.stops) - first, bool)
+        for _ in range(len(which) + 1):
+            r = dataclasses.replace(base, model=facets.bearing(base.model, base.u0, first, which))
+            K, u = unit_travel(r)
+            closes = facets.closing(r.model, r.u0, u, first) >= 0.0
+            if np.array_equal(closes, which):
+                break
+            which = closes
+        r = dataclasses.replace(base, model=facets.bearing(base.model, base.u0, first, which))
     K, u = unit_travel(r)
     g = np.zeros(r.model.n_dofs)
     g[r.ring_dofs] = -1.0
@@ -258,10 +294,26 @@ def linear_response(r: Rig) -> dict:
             "angle_per_mm_rad": theta}
 
 
+def flap(r: Rig) -> dict:
+    """How far a folded rhombus's facets stand apart at the unloaded rig (the rig built with
+    ``facet_contact=True``) and how fast the ring's travel shuts them (linear, ``unit_travel``):
+    ``gap_deg`` (each facet stop's, ``facets.gaps``: the diagonal's segments, then the collapsed vertex),
+    ``closing_deg_per_mm`` (``facets.closing``, positive: towards contact) and ``travel_mm``, the
+    ring's travel at which the first of them would bear at that rate (None if none closes)."""
+    first = facet_stops(r)
+    _, u = unit_travel(r)
+    gap = np.degrees(facets.gaps(r.model, r.u0, first))
+    rate = np.degrees(facets.closing(r.model, r.u0, u, first))
+    shut = gap[rate > 0] / rate[rate > 0]
+    return {"gap_deg": gap.tolist(), "closing_deg_per_mm": rate.tolist(),
+            "travel_mm": float(shut.min()) if shut.size else None}
+
+
 def bending(p: Params, center_state: str = "111", load_side: str = "valley", span_mm: float | None = None,
             deflection_mm: float = 4.0, steps: int = 15, resolution: int = DEFAULT_RESOLUTION,
             annealed: bool = True, max_steps: int = 400, wall_contact: bool = False,
-            facet_contact: bool = FACET_CONTACT, vertex_web: str = "bars", settle_by: str = "continuation") -> dict:
+            facet_contact: bool = FACET_CONTACT, vertex_web: str = "bars", settle_by: str = "continuation",
+            facet_onset_mm: float = 0.0) -> dict:
     """The paper's 3-point bending: 5 modules (111, 111, S, 111, 111) simply supported, the ring
     fixture round the centre module pressed on a valley crease or on a vertex (module docstring).
 
@@ -277,6 +329,7 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
         max_steps: the most arcs (a 2 pop-out's path takes ~300 to its limit: its arcs stay short).
         wall_contact: the crease walls' one-sided stops (``rig``).
         facet_contact: a folded rhombus's facets bear on each other (``rig``, ``facets``).
+        facet_onset_mm: the gap over which that contact comes on (``rig``; 0: sharp).
         vertex_web: the base round each vertex, "bars" (default) or "membrane" (``rig``).
         settle_by: how the prestress is reached (``rig``; ``prestress.SETTLES``).
 
@@ -289,7 +342,7 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
         raise ParamError("deflection_mm", f"{deflection_mm!r} must be > 0", "give deflection_mm=4 (the default)")
     t0 = time.perf_counter()
     r = rig(p, center_state, load_side, span_mm, resolution, annealed, wall_contact, facet_contact, vertex_web,
-            settle_by)
+            settle_by, facet_onset_mm)
     lin = linear_response(r)
     f = np.zeros(r.model.n_dofs)
     f[r.ring_dofs] = -1.0 / len(r.ring)  # 1 N in all along -x; f . u is then the ring's travel
@@ -308,7 +361,8 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
         "inputs": inputs(dataclasses.replace(p, modules=5), states=["111", "111", centre_state, "111", "111"],
                          center_state=centre_state, load_side=load_side, span_mm=r.span_mm,
                          deflection_mm=float(deflection_mm), steps=steps, wall_contact=wall_contact,
-                         facet_contact=facet_contact, vertex_web=vertex_web, settle_by=settle_by),
+                         facet_contact=facet_contact, vertex_web=vertex_web, settle_by=settle_by,
+                         **({"facet_onset_mm": float(facet_onset_mm)} if facet_onset_mm else {})),
         "model": {**describe(r.boom, r.annealed),
                   "supports": f"simply supported: rigid caps on the end rings, pinned on the bending axis "
                               f"{r.span_mm:.1f} mm apart (base a pin, top a roller along the chord); "
@@ -334,5 +388,5 @@ def bending(p: Params, center_state: str = "111", load_side: str = "valley", spa
     }
 
 
-__all__ = ["CENTRE", "RING_GAP", "Rig", "SIDES", "bending", "linear_response", "loaded_rhombus", "rig", "unit_travel",
-           "ring_nodes"]
+__all__ = ["CENTRE", "RING_GAP", "Rig", "SIDES", "bending", "facet_stops", "flap", "linear_response", "loaded_rhombus",
+           "rig", "unit_travel", "ring_nodes"]
