@@ -1,4 +1,4 @@
-"""Why the membrane candidate's 2 pop-out falls below 000 on a valley (issue 24, session 8): the folded
+"""Why the membrane candidate's 2 pop-out falls below 000 on a valley (issue 24, session 7): the folded
 rhombus's open flap. The figures docs/mechanics.md's "The 2 pop-out's open flap" quotes.
 
     python benchmarks/mechanics_valley_flap.py [--models bars bars-E membrane] [--sides valley vertex]

@@ -73,7 +73,7 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
                 resolution: int = DEFAULT_RESOLUTION, annealed: bool = True, progress=None,
                 strip_links: int = 1, strip_rest: str = "folded", wall_contact: bool = False,
                 triangle_floor: bool = True, vertex_web: str = "bars", facet_contact: bool = False,
-                settle_by: str = "continuation") -> dict:
+                settle_by: str = "continuation", facet_onset_mm: float = 0.0) -> dict:
     """Compression between flat plates along the boom's axis, the top plate moved ``stroke_mm`` down.
 
     The plate is a one-sided contact on the top ring and each module stops at its folded height
@@ -97,6 +97,7 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
         vertex_web: the base round each vertex, "bars" (default) or "membrane" (``model.build``).
         facet_contact: a folded rhombus's two facets bear on each other (``facets``; off by default;
             only a state with a rhombus folded flat as built, e.g. 110, has any).
+        facet_onset_mm: the gap over which that contact comes on (``facets.facet_contact``; 0: sharp).
         settle_by: how the prestressed state is reached, "continuation" (default) or "descent"
             (``prestress.SETTLES``).
 
@@ -118,7 +119,7 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
     dep = deploy(p, states, resolution, annealed, strip_links=strip_links, strip_rest=strip_rest,
                  wall_contact=wall_contact, vertex_web=vertex_web, settle_by=settle_by)
     boom = dep.boom
-    m = facets.with_contact(boom.model, facets.facet_contact(boom, p)) if facet_contact else boom.model
+    m = facets.with_contact(boom.model, facets.facet_contact(boom, p, facet_onset_mm)) if facet_contact else boom.model
     folded_mm = build(p, ("000",) * len(states), resolution, strip_links=strip_links).height_mm / len(states)
     layers = stacked(p)
     stack = folded_stack(boom, layers.height_mm, row_mm=layers.row_mm)
@@ -152,6 +153,7 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
         "test": "compression",
         "inputs": _inputs(p, states=list(states), stroke_mm=float(stroke_mm), steps=len(travel)),
         "model": {**_describe(boom, dep.annealed), "plates": PLATES, **_options(m, vertex_web, wall_contact, facet_contact),
+                  **({"facet_onset_mm": float(facet_onset_mm)} if facet_onset_mm else {}),
                   "prestress_held_by_continuation": dep.held_fraction,
                   "folded_height_mm": folded_mm, "stacked_height_mm": layers.height_mm,
                   "stacked_layers": layers.layers},

@@ -27,7 +27,7 @@ class Preset:
 
     Attributes:
         options: the load tests' model keywords (``resolution``, ``vertex_web``, ``wall_contact``,
-            ``settle_by``).
+            ``settle_by``, ``facet_contact``, ``facet_onset_mm``).
         tpu_E_MPa: the TPU's modulus fitted on this model (None: the profile's, fitted on ``bars``).
     """
 
@@ -39,8 +39,11 @@ PRESETS = {
     "bars": Preset({}),
     # E = 17.1 x 18.97 / 13.34 (the seven repeats' initial stiffness over this model's at 17.1 MPa, both
     # read by curves.summary): tests/test_mechanics_paper.py's sixth_round tests refit it and hold it.
-    "membrane": Preset({"resolution": 2, "vertex_web": "membrane", "wall_contact": True, "settle_by": "descent"},
-                       tpu_E_MPa=24.32),
+    # The facets' contact with a layer-height onset: a 2 pop-out's folded rhombus, sprung open by the
+    # prestress, shuts under a valley load and then bears, on a path the solver can follow (a 111 has
+    # no folded rhombus: its figures are the same).
+    "membrane": Preset({"resolution": 2, "vertex_web": "membrane", "wall_contact": True, "settle_by": "descent",
+                        "facet_contact": True, "facet_onset_mm": 0.1}, tpu_E_MPa=24.32),
 }
 
 
