@@ -191,7 +191,7 @@ def rigged(centre: str, side: str, facet_contact: bool, model: str = "bars"):
 
     bending = importlib.import_module("yoshifab.mechanics.bending")
     p, opts = preset(default_params(), model)
-    return bending, bending.rig(p, centre, side, facet_contact=facet_contact, **opts)
+    return bending, bending.rig(p, centre, side, **{**opts, "facet_contact": facet_contact})
 
 
 def test_the_2_popouts_folded_rhombus_stands_open_at_the_rig_and_the_valley_load_shuts_it():
@@ -298,7 +298,8 @@ def test_the_candidates_valley_path_passes_the_facets_onset_with_a_layer_high_ba
     from yoshifab.mechanics.presets import preset
 
     p, opts = preset(default_params(), "membrane")
-    d = bending(p, "110", "valley", deflection_mm=4.0, max_steps=300, facet_contact=True, facet_onset_mm=0.1, **opts)
+    assert opts["facet_contact"] and opts["facet_onset_mm"] == 0.1  # the preset's own (the lead applied it)
+    d = bending(p, "110", "valley", deflection_mm=4.0, max_steps=300, **opts)
     x, F = np.array(d["curve"]["displacement_mm"]), np.array(d["curve"]["load_N"])
     assert d["stopped"] is None and x[-1] >= 4.0 and d["first_limit"] is None and not d["snap_throughs"]
     slope = lambda a, b: np.polyfit(x[(x >= a) & (x <= b)], F[(x >= a) & (x <= b)], 1)[0]  # noqa: E731

@@ -224,4 +224,5 @@ def test_the_membrane_model_carries_the_modulus_refit_on_it():
 
     assert PRESETS["membrane"].tpu_E_MPa == pytest.approx(sixth_round_fitted_E(), rel=0.005)
     p, options = preset(default_params(), "membrane")
-    assert options == {"resolution": 2, "vertex_web": "membrane", "wall_contact": True, "settle_by": "descent"}
+    assert options == {"resolution": 2, "vertex_web": "membrane", "wall_contact": True, "settle_by": "descent",
+                       "facet_contact": True, "facet_onset_mm": 0.1}
