@@ -4,7 +4,8 @@
     python benchmarks/mechanics_membrane_stall.py /tmp/jump.pkl [default|nokrylov] [ITERATIONS]
 
 The first runs ``compression(table2, stroke_mm=70, the "membrane" preset)`` and pickles the arguments
-of the first jump whose descent fails (``contact._jump``); the second replays that jump's first descent
+of the first jump whose descent fails (``contact._jump``), printing the membranes' shortest pair (over
+its rest) at every state; the second replays that jump's first descent
 with a copy of ``contact.minimize`` that logs each iteration (energy, residual, branch, step, line
 search), GMRES on or off, up to ITERATIONS (400, the solver's), and reports the residual by element
 family, the triangles' floor, the fold limits, the stops, the membranes' shortest pairs and the
@@ -145,12 +146,23 @@ def save(path):
         return r
 
     contact._jump = keep
+    got = {}
+
+    def stroke(model, *a, **kw):
+        got["model"], got["path"] = model, contact.plate_stroke(model, *a, **kw)
+        return got["path"]
+
+    loadtests.plate_stroke = stroke
     p, kw = presets.preset(make_params(load_profile("table2")), "membrane")
     c0 = time.process_time()
     doc = loadtests.compression(p, stroke_mm=70, **kw)
     print(f"{time.process_time() - c0:.1f} s CPU; first limit {doc['first_limit']}; stopped: {doc['stopped']}")
     print("jumps (travel, load before, after):", [(round(j["displacement_mm"], 4), round(j["load_N"], 2),
                                                   round(j["to_load_N"], 2)) for j in doc["jumps"]])
+    m, path = got["model"], got["path"]
+    for d, F, u in zip(path.displacement_mm, path.load_N, path.u):
+        r = m.web_lengths(m.x0 + u.reshape(-1, 3)) / m.web_rest_mm
+        print(f"  travel {d:.5f} mm  load {F:7.3f} N  shortest membrane pair {r.min():.3g} of its rest")
 
 if __name__ == "__main__":
     if sys.argv[1] == "--save":
