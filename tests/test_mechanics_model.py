@@ -197,6 +197,16 @@ def test_tpu_profile_prints_facets_in_the_tpu_it_was_fitted_with():
     assert p.tpu == default_params().tpu
 
 
+def _assert_central_differences(m, u, f, K, h=1e-6):
+    """``internal``'s force and tangent at ``u`` are its energy's and force's central differences, and
+    the tangent is symmetric."""
+    cols = [internal(m, u + h * dv)[1] - internal(m, u - h * dv)[1] for dv in np.eye(len(u))]
+    grad = [internal(m, u + h * dv)[0] - internal(m, u - h * dv)[0] for dv in np.eye(len(u))]
+    assert np.allclose(f, np.array(grad) / (2 * h), atol=1e-6)
+    assert np.allclose(K.toarray(), np.array(cols).T / (2 * h), atol=1e-5)
+    assert np.allclose(K.toarray(), K.toarray().T, atol=1e-12)
+
+
 def _rotated(x, node, a, b, angle):
     """``x`` with ``node`` turned by ``angle`` about the line a-b (Rodrigues)."""
     k = (x[b] - x[a]) / np.linalg.norm(x[b] - x[a])
@@ -226,12 +236,7 @@ def test_one_sided_stop_against_its_closed_form():
         u = (y - x).ravel()
         e, f, K = internal(m, u)
         assert e == pytest.approx(0.5 * k * max(0.0, alpha + beta - phi_c) ** 2, abs=1e-12)
-        h = 1e-6
-        cols = [internal(m, u + h * dv)[1] - internal(m, u - h * dv)[1] for dv in np.eye(18)]
-        grad = [internal(m, u + h * dv)[0] - internal(m, u - h * dv)[0] for dv in np.eye(18)]
-        assert np.allclose(f, np.array(grad) / (2 * h), atol=1e-6)
-        assert np.allclose(K.toarray(), np.array(cols).T / (2 * h), atol=1e-5)
-        assert np.allclose(K.toarray(), K.toarray().T, atol=1e-12)
+        _assert_central_differences(m, u, f, K)
 
 
 def test_walls_meet_at_d_over_h_and_stop_as_the_strip_and_walls_in_series():
@@ -319,12 +324,7 @@ def test_a_stop_with_an_onset_band_against_its_closed_form():
         y = _rotated(_rotated(x, 0, 2, 1, alpha), 5, 3, 4, beta)
         u = (y - x).ravel()
         e, f, K = internal(m, u)
-        h = 1e-6
-        cols = [internal(m, u + h * dv)[1] - internal(m, u - h * dv)[1] for dv in np.eye(18)]
-        grad = [internal(m, u + h * dv)[0] - internal(m, u - h * dv)[0] for dv in np.eye(18)]
-        assert np.allclose(f, np.array(grad) / (2 * h), atol=1e-6)
-        assert np.allclose(K.toarray(), np.array(cols).T / (2 * h), atol=1e-5)
-        assert np.allclose(K.toarray(), K.toarray().T, atol=1e-12)
+        _assert_central_differences(m, u, f, K)
         zero = Model(x, np.zeros((0, 2)), [], np.zeros((0, 4)), [], [], [], stop_band=[0.0], **fields)
         for a_, b_ in zip(internal(zero, u)[1:], internal(sharp, u)[1:]):   # a zero band is the sharp stop
             assert np.array_equal(getattr(a_, "toarray", lambda: a_)(), getattr(b_, "toarray", lambda: b_)())
