@@ -13,10 +13,18 @@ neighbour (its angle at 0 or 2 pi, where it wraps and the energy jumps) is a col
 layers, so every hinge gets fold limits a TPU layer short of flat, with that layer's stiffness
 beyond, and a step across the wrap is refused. Above its floor and inside its limits nothing adds
 anything: an un-pressed state is bit-identical to one without the floor.
+
+The vertex membrane (``vertex_web="membrane"``) is carried on the distances between a vertex's strip
+ends; its energy is quadratic in them, so a pair pressed to zero length (two strip ends pushed onto
+each other through the printed base) is a cone with no equilibrium: where the membrane candidate's
+stroke stopped (docs/mechanics.md). ``pair_floor`` (opt-in) gives every membrane pair the same kind of
+one-sided floor on its distance, with the same guard (a step below ``GUARD_FRACTION`` of the floor, or
+turning the pair over, is refused).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,13 +32,19 @@ import scipy.sparse as sp
 
 from .elements import Model, dihedral, dihedral_derivatives, rows_cross, rows_dot, rows_norm
 
-__all__ = ["GUARD_FRACTION", "TriangleFloor", "floor_into", "floor_slots", "floor_terms", "height_derivatives",
-           "height_vectors", "strip_floor", "triangle_heights"]
+__all__ = ["GUARD_FRACTION", "PAIR_FLOOR_FRACTION", "TriangleFloor", "floor_into", "floor_slots", "floor_terms",
+           "height_derivatives", "height_vectors", "pair_floor", "strip_floor", "triangle_heights", "with_pair_floor"]
 
 #: A guarded triangle may be pressed into its floor, but a descent or a step that takes it below this
 #: fraction of its floor height is refused (the height's direction, and the hinge's angle, would be
 #: lost near zero: an inverted element, which FE codes guard against the same way).
 GUARD_FRACTION = 0.1
+
+#: A membrane pair's floor is the base's thickness t3 or this fraction of its rest distance, if less
+#: (``pair_floor``): the candidate's prestressed state already has pairs at 0.254 of their rest (0.198
+#: mm, under t3 = 0.4 mm), so a floor at t3 would press it, and it would then not be the equilibrium
+#: the stroke starts from; a tenth (0.075-0.078 mm on the shortest pairs) leaves it untouched.
+PAIR_FLOOR_FRACTION = 0.1
 
 
 @dataclass(frozen=True)
@@ -48,6 +62,9 @@ class TriangleFloor:
         fold_lo, fold_hi: (H,) each one's limits, rad: its dihedral angle stays in (lo, hi) of (0, 2 pi),
             a wing not folded through flat onto its neighbour.
         fold_k: (H,) the limits' rotational stiffness beyond them, N*mm/rad.
+        pairs: (Q, 2) int node pairs whose distance is floored (the vertex membranes' pairs,
+            ``pair_floor``; none by default).
+        pair_floor_mm, pair_k: (Q,) each pair's floor distance, mm, and the penalty's stiffness, N/mm.
     """
 
     triangles: np.ndarray
@@ -57,6 +74,9 @@ class TriangleFloor:
     fold_lo: np.ndarray = None
     fold_hi: np.ndarray = None
     fold_k: np.ndarray = None
+    pairs: np.ndarray = None
+    pair_floor_mm: np.ndarray = None
+    pair_k: np.ndarray = None
     #: ``floor_slots``' cache (the tangent pattern it last placed the floor's entries in, and where); not an
     #: argument, so a floor made by ``dataclasses.replace`` starts with its own, empty.
     cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
@@ -64,7 +84,8 @@ class TriangleFloor:
     def __post_init__(self):
         put = object.__setattr__
         put(self, "hinges", np.asarray([] if self.hinges is None else self.hinges, dtype=np.int64).reshape(-1, 4))
-        for name in ("fold_lo", "fold_hi", "fold_k"):
+        put(self, "pairs", np.asarray([] if self.pairs is None else self.pairs, dtype=np.int64).reshape(-1, 2))
+        for name in ("fold_lo", "fold_hi", "fold_k", "pair_floor_mm", "pair_k"):
             put(self, name, np.asarray([] if getattr(self, name) is None else getattr(self, name), float).reshape(-1))
 
     def fold_overs(self, u: np.ndarray, model: Model) -> np.ndarray:
@@ -79,7 +100,15 @@ class TriangleFloor:
         if len(self.hinges):
             o = self.fold_overs(u, model)
             e += 0.5 * float(self.fold_k @ o**2)
+        if len(self.pairs):
+            g = np.minimum(self.pair_lengths_mm(u, model) - self.pair_floor_mm, 0.0)
+            e += 0.5 * float(self.pair_k @ g**2)
         return e
+
+    def pair_lengths_mm(self, u: np.ndarray, model: Model) -> np.ndarray:
+        """(Q,) each floored pair's distance at ``u``, mm."""
+        x = model.x0 + np.asarray(u, float).reshape(-1, 3)
+        return rows_norm(x[self.pairs[:, 1]] - x[self.pairs[:, 0]])
 
     def heights_mm(self, u: np.ndarray, model: Model) -> np.ndarray:
         """(T,) each triangle's height (its wing's distance from the axis line) at ``u``, mm."""
@@ -95,6 +124,13 @@ class TriangleFloor:
         h1 = rows_norm(v1)
         if not (np.all(h1 >= GUARD_FRACTION * self.floor_mm) and np.all(rows_dot(v0, v1) > 0.0)):
             return False
+        if len(self.pairs):
+            x0 = model.x0 + np.asarray(u_from, float).reshape(-1, 3)
+            x1 = model.x0 + np.asarray(u_to, float).reshape(-1, 3)
+            d0 = x0[self.pairs[:, 1]] - x0[self.pairs[:, 0]]
+            d1 = x1[self.pairs[:, 1]] - x1[self.pairs[:, 0]]
+            if not (np.all(rows_norm(d1) >= GUARD_FRACTION * self.pair_floor_mm) and np.all(rows_dot(d0, d1) > 0.0)):
+                return False
         if not len(self.hinges):
             return True
         # a fold through 0 / 2 pi in one step: the angle wraps, the panel gone through its neighbour
@@ -187,6 +223,41 @@ def strip_floor(boom) -> TriangleFloor:
     return TriangleFloor(tri, floor, k, hinges, lo, hi, fold_k)
 
 
+def pair_floor(boom, fraction: float = PAIR_FLOOR_FRACTION) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The floor on every vertex-membrane pair of ``boom`` (a ``model.Boom`` built with
+    ``vertex_web="membrane"``): ``(pairs (Q, 2) nodes, floor_mm (Q,), k_N_per_mm (Q,))``.
+
+    Two strip ends of a vertex cannot be pressed onto each other through the printed base: each pair's
+    floor is the base's thickness t3, or ``fraction`` of its rest distance if that is less
+    (``PAIR_FLOOR_FRACTION``, why a tenth); below it the base between the two ends, squeezed across the
+    floor's gap, pushes back with its own across stiffness ``E t3 / (1 - nu^2)`` per mm of the pair's
+    rest distance over the floor (as ``strip_floor``'s triangles: that stiffness over the width
+    pressed, times the length pressing). Padded pairs (a zero row of the coupling) and a pair shared by
+    two membranes are counted once; no membrane, no pairs.
+    """
+    m = boom.model
+    if not len(m.webs):
+        return np.empty((0, 2), dtype=np.int64), np.empty(0), np.empty(0)
+    real = np.abs(m.web_q).sum(axis=2) > 0.0                                 # (W, P)
+    w = np.arange(len(m.webs))[:, None]
+    nodes = np.stack([m.webs[w, m.web_pairs[..., 0]], m.webs[w, m.web_pairs[..., 1]]], axis=2)[real]
+    nodes = nodes[nodes[:, 0] != nodes[:, 1]]
+    _, first = np.unique(np.sort(nodes, axis=1), axis=0, return_index=True)
+    nodes = nodes[np.sort(first)]
+    rest = rows_norm(m.x0[nodes[:, 1]] - m.x0[nodes[:, 0]])
+    floor = np.minimum(boom.stack.strip_t_mm, fraction * rest)
+    k = boom.stack.strip_stretch_N_per_mm2() * rest / floor
+    return nodes, floor, k
+
+
+def with_pair_floor(floor: TriangleFloor | None, boom, fraction: float = PAIR_FLOOR_FRACTION) -> TriangleFloor:
+    """``floor`` (None: no strip floor) with ``pair_floor(boom, fraction)`` on the membranes' pairs."""
+    pairs, pf, pk = pair_floor(boom, fraction)
+    if floor is None:
+        floor = TriangleFloor(np.empty((0, 3), dtype=np.int64), np.empty(0), np.empty(0))
+    return dataclasses.replace(floor, pairs=pairs, pair_floor_mm=pf, pair_k=pk)
+
+
 def floor_terms(floor: TriangleFloor, model: Model, u: np.ndarray):
     """The floor's penalty at ``u``: ``(energy N mm, force (3N,) N, tangent or None)``.
 
@@ -221,7 +292,8 @@ def floor_into(floor: TriangleFloor, model: Model, u: np.ndarray, K: sp.csr_arra
     if slots is None:
         _, _, K2 = floor_terms(floor, model, u)
         return e, f, sp.csr_array(K + K2)
-    where = np.concatenate([slots["hinge" if kind == "fold" else "triangle"][rows].ravel()
+    name = {"fold": "hinge", "floor": "triangle", "pair": "pair"}
+    where = np.concatenate([slots[name[kind]][rows].ravel()
                             for (kind, rows), _, _ in parts])
     vals = np.concatenate([k.ravel() for _, _, k in parts])
     data = K.data + np.bincount(where, weights=vals, minlength=len(K.data))
@@ -240,7 +312,7 @@ def floor_slots(floor: TriangleFloor, K: sp.csr_array) -> dict | None:
     n = K.shape[0]
     keys = np.repeat(np.arange(n, dtype=np.int64), np.diff(K.indptr)) * n + K.indices
     slots = {}
-    for kind, nodes in (("hinge", floor.hinges), ("triangle", floor.triangles)):
+    for kind, nodes in (("hinge", floor.hinges), ("triangle", floor.triangles), ("pair", floor.pairs)):
         m = 3 * nodes.shape[1]
         dofs = (3 * np.asarray(nodes, dtype=np.int64)[:, :, None] + np.arange(3)).reshape(len(nodes), m)
         want = (np.repeat(dofs, m, axis=1) * n + np.tile(dofs, (1, m))).reshape(len(nodes), m * m)
@@ -266,6 +338,13 @@ def _pressed_terms(floor: TriangleFloor, model: Model, u: np.ndarray):
         if over.size:
             e, f, dofs, K = _fold_terms(floor, x, over, n)
             parts.append((("fold", over), dofs, K))
+    if len(floor.pairs):
+        d = x[floor.pairs[:, 1]] - x[floor.pairs[:, 0]]
+        near = np.flatnonzero(rows_norm(d) < floor.pair_floor_mm)
+        if near.size:
+            e2, f2, dofs, K = _pair_terms(floor, x, near, n)
+            e, f = e + e2, f + f2
+            parts.append((("pair", near), dofs, K))
     h = triangle_heights(x, floor.triangles)
     pressed = np.flatnonzero(h < floor.floor_mm)
     if not pressed.size:
@@ -293,3 +372,23 @@ def _fold_terms(floor: TriangleFloor, x: np.ndarray, over: np.ndarray, n: int):
     f = np.bincount(dofs.ravel(), weights=((k * d)[:, None] * grad).ravel(), minlength=n)
     K = k[:, None, None] * (grad[:, :, None] * grad[:, None, :] + d[:, None, None] * hess)
     return 0.5 * float(k @ d**2), f, dofs, K
+
+
+def _pair_terms(floor: TriangleFloor, x: np.ndarray, near: np.ndarray, n: int):
+    """The pair floor's energy, force, DOFs (m, 6) and tangent blocks (m, 6, 6) for the pairs ``near``
+    (closer than their floor): ``k/2 (L - floor)^2``, ``dL/dx = (-e, e)``, the Hessian
+    ``k (dL dL^T + (L - floor) (I - e e^T) / L [[1, -1], [-1, 1]])``."""
+    pr = floor.pairs[near]
+    d = x[pr[:, 1]] - x[pr[:, 0]]
+    L = rows_norm(d)
+    e = d / L[:, None]
+    k = floor.pair_k[near]
+    gap = L - floor.pair_floor_mm[near]                                      # < 0
+    grad = np.concatenate([-e, e], axis=1)                                   # (m, 6)
+    dofs = (3 * pr[:, :, None] + np.arange(3)).reshape(-1, 6)
+    f = np.bincount(dofs.ravel(), weights=((k * gap)[:, None] * grad).ravel(), minlength=n)
+    proj = (np.eye(3) - e[:, :, None] * e[:, None, :]) / L[:, None, None]
+    sign = np.array([[1.0, -1.0], [-1.0, 1.0]])
+    hess = (sign[None, :, None, :, None] * proj[:, None, :, None, :]).reshape(-1, 6, 6)
+    K = k[:, None, None] * (grad[:, :, None] * grad[:, None, :] + gap[:, None, None] * hess)
+    return 0.5 * float(k @ gap**2), f, dofs, K

@@ -27,7 +27,7 @@ from ..params import Params
 from . import curves, facets
 from .bending import bending
 from .contact import folded_stack, plate_stroke
-from .floor import strip_floor
+from .floor import strip_floor, with_pair_floor
 from .documents import FITTED
 from .documents import check_states as _check_states
 from .documents import describe as _describe
@@ -73,7 +73,7 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
                 resolution: int = DEFAULT_RESOLUTION, annealed: bool = True, progress=None,
                 strip_links: int = 1, strip_rest: str = "folded", wall_contact: bool = False,
                 triangle_floor: bool = True, vertex_web: str = "bars", facet_contact: bool = False,
-                settle_by: str = "continuation", facet_onset_mm: float = 0.0) -> dict:
+                settle_by: str = "continuation", facet_onset_mm: float = 0.0, membrane_floor: bool = False) -> dict:
     """Compression between flat plates along the boom's axis, the top plate moved ``stroke_mm`` down.
 
     The plate is a one-sided contact on the top ring and each module stops at its folded height
@@ -100,6 +100,9 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
         facet_onset_mm: the gap over which that contact comes on (``facets.facet_contact``; 0: sharp).
         settle_by: how the prestressed state is reached, "continuation" (default) or "descent"
             (``prestress.SETTLES``).
+        membrane_floor: the vertex membranes' pairs cannot be pressed below the base's thickness or a
+            tenth of their rest distance (``floor.pair_floor``; off by default; only a
+            ``vertex_web="membrane"`` model has pairs; the plate stroke's, not the prestress's).
 
     Returns:
         The document (see the module docstring), and: ``snap_throughs`` the curve's load drops (by the
@@ -124,6 +127,8 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
     layers = stacked(p)
     stack = folded_stack(boom, layers.height_mm, row_mm=layers.row_mm)
     floor = strip_floor(boom) if triangle_floor else None
+    if membrane_floor:
+        floor = with_pair_floor(floor, boom)
     path = plate_stroke(m, boom.top, dep.u, travel, stack=stack, progress=progress, floor=floor)
     d, F = np.asarray(path.displacement_mm, float), np.asarray(path.load_N, float)
     # The first limit on the path before its first jump, located between steps as every path's is
@@ -154,6 +159,7 @@ def compression(p: Params, states=None, stroke_mm: float = 6.0, steps: int | Non
         "inputs": _inputs(p, states=list(states), stroke_mm=float(stroke_mm), steps=len(travel)),
         "model": {**_describe(boom, dep.annealed), "plates": PLATES, **_options(m, vertex_web, wall_contact, facet_contact),
                   **({"facet_onset_mm": float(facet_onset_mm)} if facet_onset_mm else {}),
+                  **({"membrane_floor_pairs": len(floor.pairs)} if membrane_floor else {}),
                   "prestress_held_by_continuation": dep.held_fraction,
                   "folded_height_mm": folded_mm, "stacked_height_mm": layers.height_mm,
                   "stacked_layers": layers.layers},
