@@ -1,14 +1,14 @@
 """The membrane candidate with and without the floor on its vertex membrane's pairs (web8, docs/mechanics.md).
 
-    nice -n 10 python benchmarks/mechanics_membrane_floor.py [table2|table2-tpu] [STROKE_MM] [both|floor|preset]
+    nice -n 10 python benchmarks/mechanics_membrane_floor.py [table2|table2-tpu] [STROKE_MM] [both|floor|preset] [SAVE.json]
 
 Runs ``compression(p, stroke_mm, the "membrane" preset's keywords [+ membrane_floor=True])`` and prints
 the document's initial stiffness and first limit, ``curves.summary``'s (the rule the measured curves are
-read by), the first jump, how far the stroke got and why it stopped, the membranes' shortest pair
-over its rest at the first limit, and each run's CPU seconds (getrusage, this process).
+read by), the jumps, how far the stroke got and why it stopped, and each run's CPU seconds (getrusage, this process); SAVE.json gets
+each run's curve and jumps (keyed "floor" / "preset").
 """
 
-import resource, sys
+import json, resource, sys
 import numpy as np
 from yoshifab.mechanics import curves, loadtests
 from yoshifab.mechanics.presets import preset
@@ -42,5 +42,12 @@ if __name__ == "__main__":
     profile = sys.argv[1] if len(sys.argv) > 1 else "table2"
     stroke = float(sys.argv[2]) if len(sys.argv) > 2 else 3.0
     which = sys.argv[3] if len(sys.argv) > 3 else "both"
+    saved = {}
     for floor in {"both": (False, True), "floor": (True,), "preset": (False,)}[which]:
-        run(profile, stroke, floor)
+        doc = run(profile, stroke, floor)
+        saved["floor" if floor else "preset"] = {k: doc[k] for k in ("curve", "jumps", "snap_throughs", "stopped",
+                                                                      "reached_mm", "first_limit",
+                                                                      "initial_stiffness_N_per_mm")}
+    if len(sys.argv) > 4:
+        with open(sys.argv[4], "w") as out:
+            json.dump(saved, out)
