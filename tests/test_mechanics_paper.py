@@ -226,3 +226,33 @@ def test_the_membrane_model_carries_the_modulus_refit_on_it():
     p, options = preset(default_params(), "membrane")
     assert options == {"resolution": 2, "vertex_web": "membrane", "wall_contact": True, "settle_by": "descent",
                        "facet_contact": True, "facet_onset_mm": 0.1}
+
+
+@lru_cache(maxsize=None)
+def candidate_with_pair_floor(profile: str) -> dict:
+    """The membrane preset with the floor on its vertex membrane's pairs (web8, ``membrane_floor=True``),
+    3 mm (~25-30 s of CPU each)."""
+    from yoshifab.mechanics.presets import preset
+
+    p, kw = preset(make_params(load_profile(profile)), "membrane")
+    return loadtests.compression(p, stroke_mm=3.0, membrane_floor=True, **kw)
+
+
+def test_the_candidate_with_the_pair_floor_keeps_the_nylon_tolerances_and_follows_the_stroke():
+    """With its pairs floored the nylon stroke is followed to 3 mm (the preset stops at 2.81) and its
+    first peak moves up and later (64.3 N at 2.24 mm, against 62.4 at 2.13), still inside the bars."""
+    doc, m = candidate_with_pair_floor("table2"), measured("Nylon_Full_expand")
+    got = curves.summary(doc["curve"]["displacement_mm"], doc["curve"]["load_N"])
+    assert doc["stopped"] is None and doc["reached_mm"] == pytest.approx(3.0)
+    assert got["initial_stiffness_N_per_mm"] == pytest.approx(m["k"], rel=0.25)
+    assert got["first_limit"]["load_N"] == pytest.approx(m["peak"], rel=0.25)
+    assert got["first_limit"]["displacement_mm"] == pytest.approx(m["at"], rel=0.30)
+    assert got["first_limit"]["load_N"] > 63.0 and got["first_limit"]["displacement_mm"] > 2.2
+
+
+def test_the_candidate_with_the_pair_floor_keeps_the_pure_tpu_fit():
+    """The pure-TPU sample's pairs stay above their floor to 3 mm: the fitted modulus holds unchanged."""
+    doc, m = candidate_with_pair_floor("table2-tpu"), measured("TPU_Full_Expand")
+    got = curves.summary(doc["curve"]["displacement_mm"], doc["curve"]["load_N"])
+    assert got["initial_stiffness_N_per_mm"] == pytest.approx(m["k"], rel=0.02)
+    assert got["first_limit"]["load_N"] == pytest.approx(m["peak"], rel=0.15)
