@@ -78,6 +78,8 @@ def test_the_model_is_chosen_by_name_with_its_own_fitted_modulus():
     q, options = preset(p, "membrane")
     assert options == {"resolution": 2, "vertex_web": "membrane", "wall_contact": True, "settle_by": "descent",
                        "facet_contact": True, "facet_onset_mm": 0.1}
+    assert preset(p, "membrane", "compression")[1] == {**options, "membrane_floor": True}  # the plates' stroke only
+    assert preset(p, "bars", "compression") == (p, {})
     assert q.tpu.youngs_modulus_MPa == PRESETS["membrane"].tpu_E_MPa and q.nylon == p.nylon
     t = make_params(load_profile("table2-tpu"))
     qt, _ = preset(t, "membrane")

@@ -15,7 +15,7 @@ a descent, E refit on it — both compression samples within the brief's toleran
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..errors import ParamError
 from ..params import Params
@@ -29,10 +29,12 @@ class Preset:
         options: the load tests' model keywords (``resolution``, ``vertex_web``, ``wall_contact``,
             ``settle_by``, ``facet_contact``, ``facet_onset_mm``).
         tpu_E_MPa: the TPU's modulus fitted on this model (None: the profile's, fitted on ``bars``).
+        compression_only: keywords only ``compression`` takes (the plates' stroke: ``membrane_floor``).
     """
 
     options: dict
     tpu_E_MPa: float | None = None
+    compression_only: dict = field(default_factory=dict)
 
 
 PRESETS = {
@@ -43,13 +45,17 @@ PRESETS = {
     # prestress, shuts under a valley load and then bears, on a path the solver can follow (a 111 has
     # no folded rhombus: its figures are the same).
     "membrane": Preset({"resolution": 2, "vertex_web": "membrane", "wall_contact": True, "settle_by": "descent",
-                        "facet_contact": True, "facet_onset_mm": 0.1}, tpu_E_MPa=24.32),
+                        "facet_contact": True, "facet_onset_mm": 0.1}, tpu_E_MPa=24.32,
+                       # no membrane pair pressed through another over the stroke (web8: past the 2.8 mm stop
+                       # to 19.9 mm; the first 1.8 mm and the pure-TPU curve, so its fit, unchanged)
+                       compression_only={"membrane_floor": True}),
 }
 
 
-def preset(p: Params, name: str) -> tuple[Params, dict]:
+def preset(p: Params, name: str, test: str = "bending") -> tuple[Params, dict]:
     """``p`` with the model ``name``'s fitted modulus (on every TPU layer: the pure-TPU profile prints
-    its facets in TPU too), and the keywords to run the load test with.
+    its facets in TPU too), and the keywords to run the load test ``test`` with (``compression`` adds
+    the model's ``compression_only``).
 
     Raises:
         ParamError: an unknown model.
@@ -57,13 +63,14 @@ def preset(p: Params, name: str) -> tuple[Params, dict]:
     if name not in PRESETS:
         raise ParamError("model", f"{name!r} is not a model", f"use one of {', '.join(PRESETS)}")
     m = PRESETS[name]
+    options = {**m.options, **(m.compression_only if test == "compression" else {})}
     if m.tpu_E_MPa is None:
-        return p, dict(m.options)
+        return p, options
     tpu_E = p.tpu.youngs_modulus_MPa
     p = dataclasses.replace(p, tpu=dataclasses.replace(p.tpu, youngs_modulus_MPa=m.tpu_E_MPa))
     if p.nylon.youngs_modulus_MPa == tpu_E and p.nylon.name.startswith("TPU"):
         p = dataclasses.replace(p, nylon=dataclasses.replace(p.nylon, youngs_modulus_MPa=m.tpu_E_MPa))
-    return p, dict(m.options)
+    return p, options
 
 
 __all__ = ["PRESETS", "Preset", "preset"]

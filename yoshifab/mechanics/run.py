@@ -43,7 +43,7 @@ def run_test(p: Params, test: str, *, states: str | None = None, center: str = "
     if not p.has_popout_states:
         raise ParamError("beta_deg", f"n = {p.n}, beta = {p.beta_deg:g} deg: the model needs the pop-out states",
                          "use n = 3 and beta >= 31.7175 (the Golden Ratio bound)")
-    p, options = preset(p, model)
+    p, options = preset(p, model, test)
     if test == "stiffness" and options:
         raise ParamError("model", f"{model!r}: the stiffness table is the linear path's, on the bars model",
                          "drop --model, or run --test compression or bending on it")
