@@ -206,8 +206,10 @@ def test_the_labels_take_their_strokes_one_layer_deep_out_of_the_shared_mesh():
     # the top layer: the cover less the strokes, the glyphs' counters standing (manifold3d's section:
     # mesh_section drops an island inside a hole)
     cut, whole = (s.manifold.slice(top - layer / 2) for s in (tpu, bare))
-    assert cut.area() == pytest.approx(whole.area() - strokes.area, rel=1e-9)  # 3.2's slices: 6e-11
-    assert (whole - cut).area() == pytest.approx(strokes.area, rel=1e-9)
+    # rel 1e-8: manifold3d 3.2's slices are off by 2.3e-9 here (4e-7 mm^2) since the cover is one slab (its
+    # side walls cut at mid-height, not at a split), 4.x's by 1e-13
+    assert cut.area() == pytest.approx(whole.area() - strokes.area, rel=1e-8)
+    assert (whole - cut).area() == pytest.approx(strokes.area, rel=1e-8)
     assert np.all(np.isin(np.round(tpu.vertices[:, 2], 9), np.round([0.0, p.t3_mm, p.t3_mm + p.t1_mm, top - layer,
                                                                       top], 9)))
 
